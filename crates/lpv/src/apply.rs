@@ -23,10 +23,6 @@ pub const INDIRECT_FORMAT: TextureFormat = TextureFormat::Rgba32Float;
 pub(crate) struct ApplyUniforms {
     pub grid: GridUniform,
     pub world_from_clip: [[f32; 4]; 4],
-    pub dampening: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
 }
 
 pub(crate) struct Apply {
@@ -39,7 +35,9 @@ pub(crate) struct Apply {
 }
 
 impl Apply {
-    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
+    /// `dampening`: the pipeline applies the directional-derivative dampening, reading the
+    /// luminance volume.
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, dampening: bool) -> Self {
         let module = util::shader(device, "lpv.apply", include_str!("apply.wgsl"));
         let d3 = wgpu::TextureViewDimension::D3;
         let filterable = wgpu::TextureSampleType::Float { filterable: true };
@@ -56,9 +54,11 @@ impl Apply {
                 util::texture(6, filterable, d3),
                 util::sampler(7),
                 util::storage_texture(8, INDIRECT_FORMAT, wgpu::TextureViewDimension::D2),
+                util::texture(9, filterable, d3),
             ],
         );
-        let pipeline = util::compute_pipeline(device, "lpv.apply", &module, "apply", &layout);
+        let constants = [("DAMPENING", dampening as u32 as f64)];
+        let pipeline = util::compute_pipeline_with(device, "lpv.apply", &module, "apply", &layout, &constants);
         let params = util::uniform_buffer(device, "lpv.apply.params", std::mem::size_of::<ApplyUniforms>() as u64);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("lpv.apply.trilinear"),
@@ -75,7 +75,7 @@ impl Apply {
         &self,
         device: &wgpu::Device,
         gbuffer: &GBufferInputs,
-        volume: &[wgpu::TextureView; 3],
+        volume: &[wgpu::TextureView; 4],
     ) -> wgpu::BindGroup {
         util::bind_group(
             device,
@@ -91,19 +91,13 @@ impl Apply {
                 (6, wgpu::BindingResource::TextureView(&volume[2])),
                 (7, wgpu::BindingResource::Sampler(&self.sampler)),
                 (8, wgpu::BindingResource::TextureView(&self.output_view)),
+                (9, wgpu::BindingResource::TextureView(&volume[3])),
             ],
         )
     }
 
-    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, world_from_clip: Mat4, dampening: bool) {
-        let u = ApplyUniforms {
-            grid,
-            world_from_clip: world_from_clip.to_cols_array_2d(),
-            dampening: dampening as u32,
-            _pad0: 0,
-            _pad1: 0,
-            _pad2: 0,
-        };
+    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, world_from_clip: Mat4) {
+        let u = ApplyUniforms { grid, world_from_clip: world_from_clip.to_cols_array_2d() };
         queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&u));
     }
 
@@ -130,10 +124,6 @@ mod tests {
             &[
                 ("grid", offset_of!(ApplyUniforms, grid)),
                 ("world_from_clip", offset_of!(ApplyUniforms, world_from_clip)),
-                ("dampening", offset_of!(ApplyUniforms, dampening)),
-                ("_pad0", offset_of!(ApplyUniforms, _pad0)),
-                ("_pad1", offset_of!(ApplyUniforms, _pad1)),
-                ("_pad2", offset_of!(ApplyUniforms, _pad2)),
             ],
         );
     }

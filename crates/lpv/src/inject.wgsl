@@ -1,5 +1,7 @@
-// lpv.inject: each VPL adds its clamped-cosine intensity lobe, Phi / pi * max(0, n.w), to the
-// cell holding its injection point. Prepended: sh.wgsl. CPU reference: reference::inject.
+// lpv.inject: each VPL adds its clamped-cosine intensity lobe, Phi / pi * max(0, n.w), over the
+// cell's cross-section h^2 (the stored quantity is the cell's radiance, W m^-2 sr^-1, which
+// does not scale with the cell size), to the cell holding its injection point. Prepended:
+// sh.wgsl. CPU reference: reference::inject.
 //
 // Scatter by atomics: WGSL has no float atomics, so each coefficient is added with a
 // compare-exchange loop on its bits. The buffer layout is the propagation layout,
@@ -43,7 +45,8 @@ fn inject(@builtin(global_invocation_id) id: vec3<u32>) {
     if !grid_contains(params.grid, cell) {
         return;
     }
-    let lobe = sh_project_cosine_lobe(textureLoad(vpl_normal, id.xy, 0).xyz) * INV_PI;
+    let h = params.grid.cell_size;
+    let lobe = sh_project_cosine_lobe(textureLoad(vpl_normal, id.xy, 0).xyz) * (INV_PI / (h * h));
     let base = grid_index(params.grid, cell) * 4u;
     for (var ch = 0u; ch < 3u; ch++) {
         let o = base + ch * params.grid.cell_count * 4u;

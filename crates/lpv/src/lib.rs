@@ -91,6 +91,30 @@ pub struct Settings {
     /// references hold; on: more light in corners and behind occluders, one more gather per
     /// cell and step.
     pub multiple_bounces: bool,
+    /// Half-precision storage of the volumes that propagation steps read and write (the
+    /// injected volume and the running sum stay f32). On (default): half the bytes per step;
+    /// each step's result is rounded to 11 significant bits (relative error at most 2^-11 per
+    /// step, docs/technique.md); off: f32 throughout.
+    pub half_precision_propagation: bool,
+    /// How a propagation step reads its neighbours. [`PropagationKernel::Auto`] (default):
+    /// workgroup tiles on GPUs, the plain gather on CPU adapters (lavapipe), where it measured
+    /// twice as fast.
+    pub propagation_kernel: PropagationKernel,
+}
+
+/// How `lpv.propagate` reads a cell's six neighbours; the results are the same.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PropagationKernel {
+    /// [`PropagationKernel::Gather`] on adapters of `wgpu::DeviceType::Cpu`, else
+    /// [`PropagationKernel::Tiled`].
+    #[default]
+    Auto,
+    /// A workgroup loads its cells and a one-cell halo into workgroup memory once and every
+    /// thread gathers from there: each source vector leaves memory once per workgroup instead of
+    /// up to seven times.
+    Tiled,
+    /// Every thread reads its neighbours from the storage buffer (and the caches).
+    Gather,
 }
 
 impl Default for Settings {
@@ -111,6 +135,8 @@ impl Settings {
             geometry_volume: false,
             dampening: false,
             multiple_bounces: false,
+            half_precision_propagation: true,
+            propagation_kernel: PropagationKernel::Auto,
         };
         match preset {
             Preset::Paper => paper,
@@ -182,8 +208,13 @@ pub struct LpvOutputs<'a> {
     /// `INDIRECT_FORMAT`, the output size: indirect radiance to add to the lit image.
     pub indirect: &'a wgpu::TextureView,
     /// The accumulated volume, R, G and B: `VOLUME_FORMAT` 3D textures of `grid_resolution^3`
-    /// texels holding SH intensity (W/sr), `[Y0,0, Y1,-1, Y1,0, Y1,1]` in `xyzw`.
+    /// texels holding each cell's SH intensity over its cross-section `h^2` (its radiance,
+    /// W m^-2 sr^-1, which stays in half precision's range at any cell size),
+    /// `[Y0,0, Y1,-1, Y1,0, Y1,1]` in `xyzw`.
     pub volume: [&'a wgpu::TextureView; 3],
+    /// The Rec. 709 luminance of `volume`, same layout, when [`Settings::dampening`] is on
+    /// (a single texel otherwise).
+    pub luminance: &'a wgpu::TextureView,
 }
 
 /// One light propagation volume and the passes that fill and apply it.
@@ -202,8 +233,9 @@ pub struct Lpv {
     a: wgpu::Buffer,
     accum: wgpu::Buffer,
     buffer_bytes: u64,
-    volume: [wgpu::Texture; 3],
-    volume_views: [wgpu::TextureView; 3],
+    /// R, G, B and the luminance volume.
+    volume: [wgpu::Texture; 4],
+    volume_views: [wgpu::TextureView; 4],
 }
 
 impl Lpv {
@@ -260,11 +292,14 @@ impl Lpv {
             })
         };
         let a = buffer("lpv.volume.a");
-        let b = buffer("lpv.volume.b");
         let accum = buffer("lpv.volume.accum");
-        let volume = ["r", "g", "b"]
-            .map(|c| util::storage_texture_target(device, &format!("lpv.volume.{c}"), (n, n, n), VOLUME_FORMAT));
-        let volume_views = [0, 1, 2].map(|i| volume[i].create_view(&Default::default()));
+        let luminance_size = if settings.dampening { n } else { 1 };
+        let volume = ["r", "g", "b", "luminance"].map(|c| {
+            let size = if c == "luminance" { luminance_size } else { n };
+            let dim = wgpu::TextureDimension::D3;
+            util::storage_texture_target_dim(device, &format!("lpv.volume.{c}"), (size, size, size), VOLUME_FORMAT, dim)
+        });
+        let volume_views = [0, 1, 2, 3].map(|i| volume[i].create_view(&Default::default()));
         let downsample = downsample::Downsample::new(device, rsm_size, inj);
         let inject = inject::Inject::new(device, downsample.output(), &a);
         let face_buffer = |label: &str, per_cell: u64| {
@@ -277,10 +312,22 @@ impl Lpv {
         };
         let transmittance = face_buffer("lpv.geometry.transmittance", geometry::TRANSMITTANCE_PER_CELL);
         let face_albedo = face_buffer("lpv.geometry.face_albedo", geometry::FACE_ALBEDO_PER_CELL);
+        let config = propagate::PropagateConfig {
+            scheme: settings.propagation,
+            occlusion: settings.geometry_volume,
+            bounces: settings.multiple_bounces,
+            half: settings.half_precision_propagation,
+            luminance: settings.dampening,
+            tiled: match settings.propagation_kernel {
+                PropagationKernel::Auto => device.adapter_info().device_type != wgpu::DeviceType::Cpu,
+                PropagationKernel::Tiled => true,
+                PropagationKernel::Gather => false,
+            },
+        };
         let propagate =
-            propagate::Propagate::new(device, n, &a, &b, &accum, &volume_views, &transmittance, &face_albedo);
+            propagate::Propagate::new(device, n, config, &a, &accum, &volume_views, &transmittance, &face_albedo);
         let geometry = geometry::Geometry::new(device, n);
-        let apply = apply::Apply::new(device, width, height);
+        let apply = apply::Apply::new(device, width, height, settings.dampening);
         Ok(Self {
             settings: settings.clone(),
             downsample,
@@ -292,7 +339,7 @@ impl Lpv {
             apply,
             a,
             accum,
-            buffer_bytes: 3 * bytes,
+            buffer_bytes: 2 * bytes,
             volume,
             volume_views,
         })
@@ -354,8 +401,7 @@ impl Lpv {
             self.downsample.prepare_rsm(queue, b, grid, f, shift);
         }
         self.inject.prepare(queue, grid);
-        let occlusion = bindings.geometry.is_some();
-        self.propagate.prepare(queue, grid, self.settings.propagation, occlusion, self.settings.multiple_bounces);
+        self.propagate.prepare(queue, grid, self.settings.propagation);
         if let Some(g) = &bindings.geometry {
             let frames: Vec<(Mat4, geometry::AlbedoFrom)> = frame
                 .rsms
@@ -365,7 +411,7 @@ impl Lpv {
                 .collect();
             self.geometry.prepare(queue, g, grid, &frames);
         }
-        self.apply.prepare(queue, grid, frame.world_from_clip, self.settings.dampening);
+        self.apply.prepare(queue, grid, frame.world_from_clip);
         Ok(())
     }
 
@@ -441,7 +487,6 @@ impl Lpv {
     /// the last [`Lpv::encode_geometry`] when the geometry volume is on.
     pub fn encode_propagation(&self, encoder: &mut wgpu::CommandEncoder, timer: Option<&mut timing::GpuTimer>) {
         let label = Self::PASSES[4];
-        encoder.copy_buffer_to_buffer(&self.a, 0, &self.accum, 0, self.a.size());
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(label),
             timestamp_writes: timer.and_then(|t| t.compute(label)),
@@ -468,12 +513,13 @@ impl Lpv {
         LpvOutputs {
             indirect: &self.apply.output_view,
             volume: [&self.volume_views[0], &self.volume_views[1], &self.volume_views[2]],
+            luminance: &self.volume_views[3],
         }
     }
 
     /// Where injection writes, `[channel][cell][4]` f32 SH intensity; also the first
-    /// propagation source, so it holds the injection only until the second iteration
-    /// overwrites it. Writable (`COPY_DST`) so that a caller can propagate its own volume.
+    /// propagation source, which no step overwrites. Writable (`COPY_DST`) so that a caller can
+    /// propagate its own volume.
     pub fn injection_buffer(&self) -> &wgpu::Buffer {
         &self.a
     }

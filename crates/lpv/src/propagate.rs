@@ -1,157 +1,252 @@
-//! `lpv.propagate`: iterative propagation (N.5.4, Appendix C) and the resolve of the
-//! accumulated result into three filterable 3D textures.
+//! `lpv.propagate`: iterative propagation (N.5.4, Appendix C), one dispatch per step, and the
+//! resolve of the accumulated result into three filterable 3D textures (fused into the last
+//! step).
 
-use crate::reference::PropagationScheme;
+use crate::reference::{self, PropagationScheme};
+use crate::sh;
 use crate::util;
 use crate::GridUniform;
 use wgpu::TextureFormat;
+
+/// One face of the table `lpv.propagate` reads (WGSL `struct Face`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct FaceUniform {
+    /// `sh_basis(w) * Omega`: projects a neighbour's SH vector to the flux through the face.
+    pub basis: [f32; 4],
+    /// `sh_project_cosine_lobe(axis) / pi`: the re-emitted lobe per watt.
+    pub lobe: [f32; 4],
+    /// Transmittance slot of the face ([`reference::geometry::transmittance_slot`]).
+    pub slot: u32,
+    pub _pad: [u32; 3],
+}
+
+/// Faces per direction in the table: the most any scheme uses (five faces).
+pub(crate) const MAX_FACES: usize = 5;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct PropagateUniforms {
     pub grid: GridUniform,
-    pub scheme: u32,
-    pub occlusion: u32,
-    pub bounces: u32,
-    pub _pad2: u32,
+    pub faces: [FaceUniform; 6 * MAX_FACES],
+    pub back: [[f32; 4]; 6],
 }
 
-pub(crate) struct Propagate {
-    step: wgpu::ComputePipeline,
-    resolve: wgpu::ComputePipeline,
-    /// `[a -> b, b -> a, a -> b without occlusion]`: the first step is never occluded.
-    step_groups: [wgpu::BindGroup; 3],
-    resolve_group: wgpu::BindGroup,
-    params: wgpu::Buffer,
-    first_params: wgpu::Buffer,
-    resolution: u32,
+/// The face table of `scheme`, from the f64 reference: what a neighbour in direction
+/// `reference::DIRECTIONS[k]` sends through each face, in the order of
+/// [`reference::propagation_faces`]; and per direction the lobe pointing back (multiple bounces).
+pub(crate) fn face_table(scheme: PropagationScheme) -> ([FaceUniform; 6 * MAX_FACES], [[f32; 4]; 6]) {
+    let mut faces = [FaceUniform::default(); 6 * MAX_FACES];
+    let mut back = [[0.0; 4]; 6];
+    let f32s = |v: sh::Sh4| v.map(|c| c as f32);
+    for (k, &d) in reference::DIRECTIONS.iter().enumerate() {
+        for (f, (w, omega, axis)) in reference::propagation_faces(d, scheme).into_iter().enumerate() {
+            let (_, _, slot) = reference::geometry::transmittance_slot(glam::IVec3::ZERO, d, axis);
+            faces[k * MAX_FACES + f] = FaceUniform {
+                basis: f32s(sh::sh_basis(w).map(|c| c * omega)),
+                lobe: f32s(sh::sh_project_cosine_lobe(axis).map(|c| c / std::f64::consts::PI)),
+                slot: slot as u32,
+                _pad: [0; 3],
+            };
+        }
+        back[k] = f32s(sh::sh_project_cosine_lobe(-d.as_dvec3()).map(|c| c / std::f64::consts::PI));
+    }
+    (faces, back)
 }
 
 /// Storage of the resolved volume: filterable everywhere, half the bytes of f32.
 pub const VOLUME_FORMAT: TextureFormat = TextureFormat::Rgba16Float;
 
+/// How the steps are specialised: fixed for the life of the volume.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PropagateConfig {
+    pub scheme: PropagationScheme,
+    pub occlusion: bool,
+    pub bounces: bool,
+    pub half: bool,
+    /// Write the luminance volume too (for the dampening).
+    pub luminance: bool,
+    /// Gather from workgroup tiles ([`crate::PropagationKernel::Tiled`]).
+    pub tiled: bool,
+}
+
+impl PropagateConfig {
+    /// Bytes of one SH vector in the ping-pong volumes.
+    pub fn vector_bytes(&self) -> u64 {
+        if self.half {
+            8
+        } else {
+            16
+        }
+    }
+}
+
+pub(crate) struct Propagate {
+    /// `[first, middle, last, first and last]` steps.
+    steps: [wgpu::ComputePipeline; 4],
+    resolve: wgpu::ComputePipeline,
+    /// Six directions with occlusion: packs the transmittance the steps read into `faces6`.
+    pack_faces: Option<wgpu::ComputePipeline>,
+    /// `[a -> b, b -> c, c -> b]`: the injected volume `a` is read by the first step only.
+    groups: [wgpu::BindGroup; 3],
+    params: wgpu::Buffer,
+    b: wgpu::Buffer,
+    c: wgpu::Buffer,
+    faces6: wgpu::Buffer,
+    resolution: u32,
+}
+
+/// Threads per workgroup along x, y, z (`@workgroup_size` and `TX`, `TY`, `TZ` in propagate.wgsl;
+/// 8 x 4 x 2 measured best of 8 x 4 x 2, 16 x 2 x 2, 8 x 8 x 1 and 4 x 4 x 4 on lavapipe).
+const WORKGROUP: [u32; 3] = [8, 4, 2];
+
 impl Propagate {
-    /// `a` holds the injected intensities and is the first source; `b` is the other ping-pong
-    /// buffer; `accum` receives the sum. `volume` are the three resolved textures (R, G, B).
+    /// `a` holds the injected intensities (f32, `[channel][cell][4]`) and is the first source;
+    /// `accum` receives the sum. `volume` are the resolved textures (R, G, B, luminance).
     /// `transmittance` and `face_albedo` are what `lpv.geometry_resolve` writes.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         device: &wgpu::Device,
         resolution: u32,
+        config: PropagateConfig,
         a: &wgpu::Buffer,
-        b: &wgpu::Buffer,
         accum: &wgpu::Buffer,
-        volume: &[wgpu::TextureView; 3],
+        volume: &[wgpu::TextureView; 4],
         transmittance: &wgpu::Buffer,
         face_albedo: &wgpu::Buffer,
     ) -> Self {
         let module = util::shader(device, "lpv.propagate", include_str!("propagate.wgsl"));
-        let step_layout = util::layout(
+        let d3 = wgpu::TextureViewDimension::D3;
+        let layout = util::layout(
             device,
-            "lpv.propagate.step",
+            "lpv.propagate",
             &[
                 util::uniform(0),
                 util::storage(1, true),
                 util::storage(2, false),
                 util::storage(3, false),
-                util::storage(7, true),
-                util::storage(8, true),
-            ],
-        );
-        let d3 = wgpu::TextureViewDimension::D3;
-        let resolve_layout = util::layout(
-            device,
-            "lpv.propagate.resolve",
-            &[
-                util::uniform(0),
-                util::storage(3, false),
                 util::storage_texture(4, VOLUME_FORMAT, d3),
                 util::storage_texture(5, VOLUME_FORMAT, d3),
                 util::storage_texture(6, VOLUME_FORMAT, d3),
+                util::storage(7, true),
+                util::storage(8, true),
+                util::storage(9, false),
+                util::storage_texture(10, VOLUME_FORMAT, d3),
             ],
         );
-        let step = util::compute_pipeline(device, "lpv.propagate.step", &module, "propagate", &step_layout);
-        let resolve = util::compute_pipeline(device, "lpv.propagate.resolve", &module, "resolve", &resolve_layout);
-        let size = std::mem::size_of::<PropagateUniforms>() as u64;
-        let params = util::uniform_buffer(device, "lpv.propagate.params", size);
-        let first_params = util::uniform_buffer(device, "lpv.propagate.params.first", size);
-        let step_group = |label: &str, params: &wgpu::Buffer, src: &wgpu::Buffer, dst: &wgpu::Buffer| {
+        let faces = match config.scheme {
+            PropagationScheme::SixDirection => 1.0,
+            PropagationScheme::FiveFace => MAX_FACES as f64,
+        };
+        let pipeline = |label: &str, entry: &str, first: bool, last: bool| {
+            // The first step carries the VPLs out of their surfaces' cells: never occluded.
+            let occlusion = config.occlusion && !first;
+            let constants = [
+                ("FACES", faces),
+                ("OCCLUSION", occlusion as u32 as f64),
+                ("BOUNCES", (occlusion && config.bounces) as u32 as f64),
+                ("FIRST", first as u32 as f64),
+                ("LAST", last as u32 as f64),
+                ("HALF", config.half as u32 as f64),
+                ("LUMINANCE_VOLUME", config.luminance as u32 as f64),
+                ("TILED", config.tiled as u32 as f64),
+            ];
+            util::compute_pipeline_with(device, label, &module, entry, &layout, &constants)
+        };
+        let steps = [
+            pipeline("lpv.propagate.first", "propagate", true, false),
+            pipeline("lpv.propagate.step", "propagate", false, false),
+            pipeline("lpv.propagate.last", "propagate", false, true),
+            pipeline("lpv.propagate.only", "propagate", true, true),
+        ];
+        let resolve = pipeline("lpv.propagate.resolve", "resolve", true, true);
+        let packs_faces = config.occlusion && config.scheme == PropagationScheme::SixDirection;
+        let pack_faces = packs_faces.then(|| pipeline("lpv.propagate.pack_faces", "pack_faces", false, false));
+        let faces6 = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lpv.propagate.faces6"),
+            size: 16 * if packs_faces { (resolution as u64).pow(3) } else { 1 },
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let params =
+            util::uniform_buffer(device, "lpv.propagate.params", std::mem::size_of::<PropagateUniforms>() as u64);
+        let bytes = 3 * config.vector_bytes() * (resolution as u64).pow(3);
+        let buffer = |label: &str| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        };
+        let b = buffer("lpv.volume.b");
+        let c = buffer("lpv.volume.c");
+        let group = |label: &str, src: &wgpu::Buffer, dst: &wgpu::Buffer| {
             util::bind_group(
                 device,
                 label,
-                &step_layout,
+                &layout,
                 &[
                     (0, params.as_entire_binding()),
                     (1, src.as_entire_binding()),
                     (2, dst.as_entire_binding()),
                     (3, accum.as_entire_binding()),
+                    (4, wgpu::BindingResource::TextureView(&volume[0])),
+                    (5, wgpu::BindingResource::TextureView(&volume[1])),
+                    (6, wgpu::BindingResource::TextureView(&volume[2])),
                     (7, transmittance.as_entire_binding()),
                     (8, face_albedo.as_entire_binding()),
+                    (9, faces6.as_entire_binding()),
+                    (10, wgpu::BindingResource::TextureView(&volume[3])),
                 ],
             )
         };
-        let step_groups = [
-            step_group("lpv.propagate.a_to_b", &params, a, b),
-            step_group("lpv.propagate.b_to_a", &params, b, a),
-            step_group("lpv.propagate.first", &first_params, a, b),
+        let groups = [
+            group("lpv.propagate.a_to_b", a, &b),
+            group("lpv.propagate.b_to_c", &b, &c),
+            group("lpv.propagate.c_to_b", &c, &b),
         ];
-        let resolve_group = util::bind_group(
-            device,
-            "lpv.propagate.resolve",
-            &resolve_layout,
-            &[
-                (0, params.as_entire_binding()),
-                (3, accum.as_entire_binding()),
-                (4, wgpu::BindingResource::TextureView(&volume[0])),
-                (5, wgpu::BindingResource::TextureView(&volume[1])),
-                (6, wgpu::BindingResource::TextureView(&volume[2])),
-            ],
-        );
-        Self { step, resolve, step_groups, resolve_group, params, first_params, resolution }
+        Self { steps, resolve, pack_faces, groups, params, b, c, faces6, resolution }
     }
 
-    /// `occlusion`: whether steps after the first read the transmittance; `bounces`: whether
-    /// they also reflect the blocked flux.
-    pub fn prepare(
-        &self,
-        queue: &wgpu::Queue,
-        grid: GridUniform,
-        scheme: PropagationScheme,
-        occlusion: bool,
-        bounces: bool,
-    ) {
-        let scheme = match scheme {
-            PropagationScheme::SixDirection => 0,
-            PropagationScheme::FiveFace => 1,
-        };
-        let u = PropagateUniforms {
-            grid,
-            scheme,
-            occlusion: occlusion as u32,
-            bounces: (occlusion && bounces) as u32,
-            _pad2: 0,
-        };
-        queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&u));
-        let first = PropagateUniforms { occlusion: 0, bounces: 0, ..u };
-        queue.write_buffer(&self.first_params, 0, bytemuck::bytes_of(&first));
+    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, scheme: PropagationScheme) {
+        let (faces, back) = face_table(scheme);
+        queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&PropagateUniforms { grid, faces, back }));
     }
 
-    /// `iterations` steps, then the resolve. The caller has copied the injected grid into `accum`.
+    /// `iterations` steps, the last resolving into the textures (with none, the injected volume
+    /// alone is resolved).
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass, iterations: u32) {
-        let g = util::workgroups(self.resolution, 4);
-        pass.set_pipeline(&self.step);
-        for i in 0..iterations {
-            let group = if i == 0 { 2 } else { (i % 2) as usize };
-            pass.set_bind_group(0, &self.step_groups[group], &[]);
-            pass.dispatch_workgroups(g, g, g);
+        let n = self.resolution;
+        let g = WORKGROUP.map(|w| util::workgroups(n, w));
+        if let Some(pack) = self.pack_faces.as_ref().filter(|_| iterations > 1) {
+            pass.set_pipeline(pack);
+            pass.set_bind_group(0, &self.groups[0], &[]);
+            pass.dispatch_workgroups(g[0], g[1], g[2]);
         }
-        pass.set_pipeline(&self.resolve);
-        pass.set_bind_group(0, &self.resolve_group, &[]);
-        pass.dispatch_workgroups(g, g, g);
+        if iterations == 0 {
+            pass.set_pipeline(&self.resolve);
+            pass.set_bind_group(0, &self.groups[0], &[]);
+            pass.dispatch_workgroups(g[0], g[1], g[2]);
+            return;
+        }
+        for i in 0..iterations {
+            let (first, last) = (i == 0, i + 1 == iterations);
+            let pipeline = match (first, last) {
+                (true, false) => &self.steps[0],
+                (false, false) => &self.steps[1],
+                (false, true) => &self.steps[2],
+                (true, true) => &self.steps[3],
+            };
+            let group = if first { 0 } else { 1 + (i as usize - 1) % 2 };
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &self.groups[group], &[]);
+            pass.dispatch_workgroups(g[0], g[1], g[2]);
+        }
     }
 
     pub fn gpu_bytes(&self) -> u64 {
-        self.params.size() + self.first_params.size()
+        self.params.size() + self.b.size() + self.c.size() + self.faces6.size()
     }
 }
 
@@ -161,32 +256,62 @@ mod tests {
 
     #[test]
     fn uniforms_match_wgsl_layout() {
+        let src = format!("{}\n{}", util::SH_WGSL, include_str!("propagate.wgsl"));
         util::assert_wgsl_layout(
-            &format!("{}\n{}", util::SH_WGSL, include_str!("propagate.wgsl")),
+            &src,
             "PropagateParams",
             std::mem::size_of::<PropagateUniforms>(),
             &[
                 ("grid", std::mem::offset_of!(PropagateUniforms, grid)),
-                ("scheme", std::mem::offset_of!(PropagateUniforms, scheme)),
-                ("occlusion", std::mem::offset_of!(PropagateUniforms, occlusion)),
-                ("bounces", std::mem::offset_of!(PropagateUniforms, bounces)),
-                ("_pad2", std::mem::offset_of!(PropagateUniforms, _pad2)),
+                ("faces", std::mem::offset_of!(PropagateUniforms, faces)),
+                ("back", std::mem::offset_of!(PropagateUniforms, back)),
+            ],
+        );
+        util::assert_wgsl_layout(
+            &src,
+            "Face",
+            std::mem::size_of::<FaceUniform>(),
+            &[
+                ("basis", std::mem::offset_of!(FaceUniform, basis)),
+                ("lobe", std::mem::offset_of!(FaceUniform, lobe)),
+                ("slot", std::mem::offset_of!(FaceUniform, slot)),
+                ("_pad0", std::mem::offset_of!(FaceUniform, _pad)),
+                ("_pad1", std::mem::offset_of!(FaceUniform, _pad) + 4),
+                ("_pad2", std::mem::offset_of!(FaceUniform, _pad) + 8),
             ],
         );
     }
 
     #[test]
-    fn face_solid_angles_match_reference() {
+    fn workgroup_size_matches_wgsl() {
         let wgsl = include_str!("propagate.wgsl");
-        for (name, want) in [
-            ("FACE_SOLID_ANGLE", crate::reference::FACE_SOLID_ANGLE),
-            ("FAR_FACE_SOLID_ANGLE", crate::reference::FAR_FACE_SOLID_ANGLE),
-            ("SIDE_FACE_SOLID_ANGLE", crate::reference::SIDE_FACE_SOLID_ANGLE),
-        ] {
-            let prefix = format!("const {name}:");
-            let line = wgsl.lines().find(|l| l.starts_with(&prefix)).unwrap_or_else(|| panic!("{name} missing"));
-            let v: f64 = line.split('=').nth(1).unwrap().trim().trim_end_matches(';').parse().unwrap();
-            assert!((v - want).abs() < 1e-12, "{name}: WGSL {v}, reference {want}");
+        let [x, y, z] = WORKGROUP;
+        assert_eq!(wgsl.matches(&format!("@workgroup_size({x}, {y}, {z})")).count(), 3);
+        for (name, v) in [("TX", x), ("TY", y), ("TZ", z)] {
+            assert!(wgsl.contains(&format!("const {name}: u32 = {v}u;")), "{name} is not {v}");
+        }
+    }
+
+    #[test]
+    fn face_tables_conserve_the_flux_a_cell_sends() {
+        // A cell of constant intensity I0 Y0,0 (an isotropic emitter) sends I0 C0 Omega through
+        // each face; the faces of one direction cover 4 pi / 6, so every direction sends
+        // I0 C0 4 pi / 6 in both schemes, and the lobe over pi re-emits exactly that flux
+        // (its integral, LOBE_C0 / (pi C0)... over the sphere, is 1).
+        for scheme in [PropagationScheme::SixDirection, PropagationScheme::FiveFace] {
+            let (faces, back) = face_table(scheme);
+            for k in 0..6 {
+                let omega: f64 = faces[k * MAX_FACES..(k + 1) * MAX_FACES].iter().map(|f| f.basis[0] as f64).sum();
+                let want = sh::SH_C0 * reference::FACE_SOLID_ANGLE;
+                assert!((omega - want).abs() < 1e-6, "{scheme:?} direction {k}: {omega} vs {want}");
+                for f in &faces[k * MAX_FACES..(k + 1) * MAX_FACES] {
+                    if f.basis[0] != 0.0 {
+                        let emitted = f.lobe[0] as f64 * 4.0 * std::f64::consts::PI * sh::SH_C0;
+                        assert!((emitted - 1.0).abs() < 1e-6, "{scheme:?}: the lobe emits {emitted} per watt");
+                    }
+                }
+                assert!((back[k][0] as f64 - sh::LOBE_C0 / std::f64::consts::PI).abs() < 1e-7);
+            }
         }
     }
 }

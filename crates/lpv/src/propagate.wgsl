@@ -1,31 +1,59 @@
-// lpv.propagate: iterative gather from the six axial neighbours, and the resolve of the
-// accumulated result into filterable 3D textures. Prepended: sh.wgsl.
+// lpv.propagate: one propagation step per dispatch, a gather from the six axial neighbours,
+// with the running sum kept in `accum`; the last step also resolves the sum into the
+// filterable 3D textures. Prepended: sh.wgsl.
 // CPU reference: reference::geometry::propagate_step_occluded.
+//
+// Specialised per pipeline (override constants, one pipeline per combination): no branch on a
+// uniform, and every neighbour and face written out or in loops of a constant trip count, so
+// that the compiler unrolls them and folds the face tables' constant indices.
 
-// Solid angle of the face a cell shares with a neighbour, seen from the neighbour's centre:
-// the six faces of a cube split the sphere evenly, 4 pi / 6.
-const FACE_SOLID_ANGLE: f32 = 2.0943951023931953;
+// Faces per neighbour: 1, the 2009 paper's six directions; 5, Kaplanyan and Dachsbacher 2010.
+override FACES: u32 = 1u;
+// Multiply each face's flux by its transmittance (lpv.geometry_resolve).
+override OCCLUSION: bool = false;
+// With occlusion: reflect the blocked flux back, times the face's albedo.
+override BOUNCES: bool = false;
+// The source is the injected volume (f32, the layout lpv.inject writes); the sum starts from it.
+override FIRST: bool = false;
+// The last step: resolve the sum into the textures; nothing reads a destination after it.
+override LAST: bool = false;
+// Ping-pong volumes in half precision (two u32 per SH vector) instead of f32.
+override HALF: bool = true;
+// The last step also writes the luminance of the sum (what lpv.apply's dampening reads).
+override LUMINANCE_VOLUME: bool = false;
+// A workgroup first loads its source cells and their halo into workgroup memory and gathers
+// from there (each source vector read once per workgroup, the GPU way); off, every thread reads
+// its six neighbours from the storage buffer (faster on CPU implementations, where workgroup
+// barriers cost more than the caches save; propagate.rs chooses by adapter type).
+override TILED: bool = false;
 
-// Kaplanyan and Dachsbacher 2010: the destination's far face and one of its side faces seen
-// from the source centre (reference.rs derives both; far + 4 side = 4 pi / 6).
-const FAR_FACE_SOLID_ANGLE: f32 = 0.4006696846462392;
-const SIDE_FACE_SOLID_ANGLE: f32 = 0.42343135443673907;
-
-struct PropagateParams {
-    grid: Grid,
-    // 0: six-direction (2009), 1: five faces (2010).
-    scheme: u32,
-    // 1: multiply each face's flux by its transmittance (lpv.geometry_resolve).
-    occlusion: u32,
-    // 1 (with occlusion): reflect the blocked flux back, times the face's albedo.
-    bounces: u32,
+// One face through which a neighbour sends flux along direction k: the SH basis towards the
+// face centre times its solid angle, and the re-emitted cosine lobe over pi. Computed on the
+// CPU from the f64 reference (propagate.rs, face_table).
+struct Face {
+    basis: vec4<f32>,
+    lobe: vec4<f32>,
+    // Transmittance slot (0..5) of the shared face this face's flux crosses.
+    slot: u32,
+    _pad0: u32,
+    _pad1: u32,
     _pad2: u32,
 }
 
+struct PropagateParams {
+    grid: Grid,
+    // [direction k][face f], k in the order of reference::DIRECTIONS.
+    faces: array<Face, 30>,
+    // Per direction k: the cosine lobe pointing back against it, over pi (multiple bounces).
+    back: array<vec4<f32>, 6>,
+}
+
 @group(0) @binding(0) var<uniform> params: PropagateParams;
-// [channel][cell] SH intensity vectors (W/sr).
-@group(0) @binding(1) var<storage, read> src: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read_write> dst: array<vec4<f32>>;
+// [channel][cell] SH vectors: f32 (two vec2<u32> each) for the injected volume and when HALF
+// is off, else four halves packed in one vec2<u32>.
+@group(0) @binding(1) var<storage, read> src: array<vec2<u32>>;
+@group(0) @binding(2) var<storage, read_write> dst: array<vec2<u32>>;
+// [channel][cell] f32 SH vectors: the sum of the injected volume and every step.
 @group(0) @binding(3) var<storage, read_write> accum: array<vec4<f32>>;
 @group(0) @binding(4) var out_r: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(5) var out_g: texture_storage_3d<rgba16float, write>;
@@ -35,125 +63,226 @@ struct PropagateParams {
 @group(0) @binding(7) var<storage, read> transmittance: array<f32>;
 // [cell][axis]: albedo (rgb) of the surfaces on that face.
 @group(0) @binding(8) var<storage, read> face_albedo: array<vec4<f32>>;
+// [cell]: the straight-through transmittance of the cell's six faces in the order of
+// reference::DIRECTIONS' sources (minus x, plus x, minus y, ...), two unorm16 per u32: what
+// one six-direction step reads of `transmittance`, in one load (written by `pack_faces`).
+@group(0) @binding(9) var<storage, read_write> faces6: array<vec4<u32>>;
+// Rec. 709 luminance of the R, G and B volumes' SH vectors.
+@group(0) @binding(10) var out_l: texture_storage_3d<rgba16float, write>;
 
-const DIRECTIONS = array<vec3<i32>, 6>(
-    vec3<i32>(1, 0, 0), vec3<i32>(-1, 0, 0),
-    vec3<i32>(0, 1, 0), vec3<i32>(0, -1, 0),
-    vec3<i32>(0, 0, 1), vec3<i32>(0, 0, -1),
-);
-
-// One face through which a cell sends flux along DIRECTIONS[k]: the direction w towards the
-// face centre, the axis of the re-emitted lobe, the solid angle, and the transmittance slot
-// of the shared face it crosses (reference::propagation_faces, geometry::transmittance_slot).
-struct Face {
-    w: vec3<f32>,
-    axis: vec3<f32>,
-    omega: f32,
-    slot: u32,
+fn resolve_into_textures(id: vec3<u32>, sum: Rgb) {
+    textureStore(out_r, id, sum.r);
+    textureStore(out_g, id, sum.g);
+    textureStore(out_b, id, sum.b);
+    if LUMINANCE_VOLUME {
+        textureStore(out_l, id, LUMINANCE.r * sum.r + LUMINANCE.g * sum.g + LUMINANCE.b * sum.b);
+    }
 }
 
-fn face_count() -> u32 {
-    return select(1u, 5u, params.scheme == 1u);
+fn load(i: u32) -> vec4<f32> {
+    if FIRST || !HALF {
+        return bitcast<vec4<f32>>(vec4<u32>(src[2u * i], src[2u * i + 1u]));
+    }
+    let h = src[i];
+    return vec4<f32>(unpack2x16float(h.x), unpack2x16float(h.y));
 }
 
-fn propagation_face(k: u32, f: u32) -> Face {
-    let dir = vec3<f32>(DIRECTIONS[k]);
-    if params.scheme == 0u {
-        return Face(dir, dir, FACE_SOLID_ANGLE, 0u);
+fn store(i: u32, v: vec4<f32>) {
+    if HALF {
+        dst[i] = vec2<u32>(pack2x16float(v.xy), pack2x16float(v.zw));
+    } else {
+        let u = bitcast<vec4<u32>>(v);
+        dst[2u * i] = u.xy;
+        dst[2u * i + 1u] = u.zw;
     }
-    if f == 0u {
-        return Face(dir, dir, FAR_FACE_SOLID_ANGLE, 0u);
-    }
-    // The four directions perpendicular to d: +a, -a, +b, -b, where a and b are the first
-    // entries of the other two axis pairs of DIRECTIONS (a = e[(axis + 1) % 3], b = e[(axis + 2) % 3]).
-    let j = (f - 1u) / 2u;
-    var axis = vec3<f32>(DIRECTIONS[(k / 2u * 2u + 2u + 2u * j) % 6u]);
-    var t = 1.0;
-    if f % 2u == 0u {
-        axis = -axis;
-        t = -1.0;
-    }
-    let sign = select(1.0, -1.0, k % 2u == 1u);
-    // Blocking is even: crossing the face the other way uses the same slot.
-    let slot = 1u + 2u * j + select(1u, 0u, t * sign > 0.0);
-    return Face(normalize(dir + 0.5 * axis), axis, SIDE_FACE_SOLID_ANGLE, slot);
 }
 
-@compute @workgroup_size(4, 4, 4)
-fn propagate(@builtin(global_invocation_id) id: vec3<u32>) {
+struct Rgb {
+    r: vec4<f32>,
+    g: vec4<f32>,
+    b: vec4<f32>,
+}
+
+// Threads per workgroup along x, y, z (WORKGROUP in propagate.rs), and the tile of source
+// cells they share: theirs and a halo of one cell on every side.
+const TX: u32 = 8u;
+const TY: u32 = 4u;
+const TZ: u32 = 2u;
+const HX: u32 = TX + 2u;
+const HY: u32 = TY + 2u;
+const HZ: u32 = TZ + 2u;
+const TILE: u32 = HX * HY * HZ;
+var<workgroup> tile_r: array<vec4<f32>, TILE>;
+var<workgroup> tile_g: array<vec4<f32>, TILE>;
+var<workgroup> tile_b: array<vec4<f32>, TILE>;
+
+fn tile_index(t: vec3<u32>) -> u32 {
+    return t.x + HX * (t.y + HY * t.z);
+}
+
+// The source SH of the cell at cell - d (zero outside the volume); lt is this cell's place in
+// the tile.
+fn source(cell: vec3<i32>, lt: vec3<u32>, d: vec3<i32>) -> Rgb {
+    if TILED {
+        let j = tile_index(vec3<u32>(vec3<i32>(lt) - d));
+        return Rgb(tile_r[j], tile_g[j], tile_b[j]);
+    }
+    let nb = cell - d;
+    if !grid_contains(params.grid, nb) {
+        return Rgb(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    }
+    let i = grid_index(params.grid, nb);
+    let count = params.grid.cell_count;
+    return Rgb(load(i), load(i + count), load(i + 2u * count));
+}
+
+// What the neighbour at cell - d (direction k) sends into this cell (index o): each face's flux
+// Omega I(w), re-emitted as Phi / pi * max(0, axis.w). Called with constant k and d; `t` is
+// the straight-through transmittance of the shared face (six directions). A neighbour outside
+// the volume has a zero source and sends nothing.
+fn gather(acc: ptr<function, Rgb>, cell: vec3<i32>, lt: vec3<u32>, o: u32, k: u32, d: vec3<i32>, t: f32) {
+    let s = source(cell, lt, d);
+    let sr = s.r;
+    let sg = s.g;
+    let sb = s.b;
+    var slots = 0u;
+    if OCCLUSION && FACES != 1u {
+        let nb = cell - d;
+        if !grid_contains(params.grid, nb) {
+            return;
+        }
+        // The shared face belongs to the cell on its plus side.
+        let owner = select(o, grid_index(params.grid, nb), k % 2u == 1u);
+        slots = owner * 15u + (k / 2u) * 5u;
+    }
+    for (var f = 0u; f < FACES; f++) {
+        let face = params.faces[k * 5u + f];
+        var basis = face.basis;
+        if OCCLUSION {
+            if FACES == 1u {
+                basis *= t;
+            } else {
+                basis *= transmittance[slots + face.slot];
+            }
+        }
+        (*acc).r += face.lobe * dot(sr, basis);
+        (*acc).g += face.lobe * dot(sg, basis);
+        (*acc).b += face.lobe * dot(sb, basis);
+    }
+}
+
+// Multiple bounces: what this cell (SH h) sends through its faces towards cell + d that they
+// block comes back into it, times the face's albedo, as a lobe pointing back. `t`: the
+// straight-through transmittance of that face (six directions).
+fn reflect_back(acc: ptr<function, Rgb>, h: Rgb, cell: vec3<i32>, o: u32, k: u32, d: vec3<i32>, t: f32) {
+    let nb = cell + d;
+    if !grid_contains(params.grid, nb) {
+        return;
+    }
+    let owner = select(o, grid_index(params.grid, nb), k % 2u == 0u);
+    let slots = owner * 15u + (k / 2u) * 5u;
+    var blocked = vec3<f32>(0.0);
+    for (var f = 0u; f < FACES; f++) {
+        let face = params.faces[k * 5u + f];
+        var tf = t;
+        if FACES != 1u {
+            tf = transmittance[slots + face.slot];
+        }
+        let basis = face.basis * (1.0 - tf);
+        blocked += vec3<f32>(dot(h.r, basis), dot(h.g, basis), dot(h.b, basis));
+    }
+    let reflected = blocked * face_albedo[owner * 3u + k / 2u].rgb;
+    (*acc).r += params.back[k] * reflected.x;
+    (*acc).g += params.back[k] * reflected.y;
+    (*acc).b += params.back[k] * reflected.z;
+}
+
+@compute @workgroup_size(8, 4, 2)
+fn propagate(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+    @builtin(workgroup_id) group: vec3<u32>,
+) {
     let n = params.grid.resolution;
+    let count = params.grid.cell_count;
+    if TILED {
+        // The workgroup's source cells and their halo into workgroup memory, zero outside.
+        let corner = vec3<i32>(group * vec3<u32>(TX, TY, TZ)) - vec3<i32>(1);
+        for (var j = li; j < TILE; j += TX * TY * TZ) {
+            let c = corner + vec3<i32>(vec3<u32>(j % HX, (j / HX) % HY, j / (HX * HY)));
+            var r = vec4<f32>(0.0);
+            var g = vec4<f32>(0.0);
+            var b = vec4<f32>(0.0);
+            if grid_contains(params.grid, c) {
+                let i = grid_index(params.grid, c);
+                r = load(i);
+                g = load(i + count);
+                b = load(i + 2u * count);
+            }
+            tile_r[j] = r;
+            tile_g[j] = g;
+            tile_b[j] = b;
+        }
+        workgroupBarrier();
+    }
     if any(id >= vec3<u32>(n)) {
         return;
     }
     let cell = vec3<i32>(id);
-    let count = params.grid.cell_count;
+    let lt = local + vec3<u32>(1u);
     let o = grid_index(params.grid, cell);
-    var r = vec4<f32>(0.0);
-    var g = vec4<f32>(0.0);
-    var b = vec4<f32>(0.0);
-    let faces = face_count();
-    // Gather: the neighbour at cell - d sends through the faces of this cell it sees, each
-    // flux Omega I(w) re-emitted as Phi / pi * max(0, axis.w).
-    for (var k = 0u; k < 6u; k++) {
-        let nb = cell - DIRECTIONS[k];
-        if !grid_contains(params.grid, nb) {
-            continue;
-        }
-        let i = grid_index(params.grid, nb);
-        let sr = src[i];
-        let sg = src[i + count];
-        let sb = src[i + 2u * count];
-        // The shared face belongs to the cell on its plus side.
-        let owner = select(o, i, k % 2u == 1u);
-        let slots = owner * 15u + (k / 2u) * 5u;
-        for (var f = 0u; f < faces; f++) {
-            let face = propagation_face(k, f);
-            var omega = face.omega;
-            if params.occlusion == 1u {
-                omega *= transmittance[slots + face.slot];
-            }
-            let basis = sh_basis(face.w) * omega;
-            let lobe = sh_project_cosine_lobe(face.axis) * INV_PI;
-            r += lobe * dot(sr, basis);
-            g += lobe * dot(sg, basis);
-            b += lobe * dot(sb, basis);
-        }
+    var acc = Rgb(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    // Six directions: the straight-through transmittance of the cell's faces, minus and plus
+    // side per axis (all 1 without occlusion or with five faces, which read their own).
+    var tx = vec2<f32>(1.0);
+    var ty = vec2<f32>(1.0);
+    var tz = vec2<f32>(1.0);
+    if OCCLUSION && FACES == 1u {
+        let p = faces6[o];
+        tx = unpack2x16unorm(p.x);
+        ty = unpack2x16unorm(p.y);
+        tz = unpack2x16unorm(p.z);
     }
-    // Multiple bounces: what this cell sends through each of its faces that the face blocks
-    // comes back into it, times the face's albedo, as a lobe pointing back.
-    if params.occlusion == 1u && params.bounces == 1u {
-        let hr = src[o];
-        let hg = src[o + count];
-        let hb = src[o + 2u * count];
-        for (var k = 0u; k < 6u; k++) {
-            let nb = cell + DIRECTIONS[k];
-            if !grid_contains(params.grid, nb) {
-                continue;
-            }
-            let owner = select(o, grid_index(params.grid, nb), k % 2u == 0u);
-            let slots = owner * 15u + (k / 2u) * 5u;
-            var blocked = vec3<f32>(0.0);
-            for (var f = 0u; f < faces; f++) {
-                let face = propagation_face(k, f);
-                let basis = sh_basis(face.w) * (face.omega * (1.0 - transmittance[slots + face.slot]));
-                blocked += vec3<f32>(dot(hr, basis), dot(hg, basis), dot(hb, basis));
-            }
-            let reflected = blocked * face_albedo[owner * 3u + k / 2u].rgb * INV_PI;
-            let lobe = sh_project_cosine_lobe(-vec3<f32>(DIRECTIONS[k]));
-            r += lobe * reflected.x;
-            g += lobe * reflected.y;
-            b += lobe * reflected.z;
-        }
+    // The source at cell - d sends through the face on the minus side of d's axis when d
+    // points along +axis.
+    gather(&acc, cell, lt, o, 0u, vec3<i32>(1, 0, 0), tx.x);
+    gather(&acc, cell, lt, o, 1u, vec3<i32>(-1, 0, 0), tx.y);
+    gather(&acc, cell, lt, o, 2u, vec3<i32>(0, 1, 0), ty.x);
+    gather(&acc, cell, lt, o, 3u, vec3<i32>(0, -1, 0), ty.y);
+    gather(&acc, cell, lt, o, 4u, vec3<i32>(0, 0, 1), tz.x);
+    gather(&acc, cell, lt, o, 5u, vec3<i32>(0, 0, -1), tz.y);
+    let here = source(cell, lt, vec3<i32>(0));
+    if OCCLUSION && BOUNCES {
+        // Light leaving along d crosses the face on the plus side of d's axis when d points
+        // along +axis.
+        reflect_back(&acc, here, cell, o, 0u, vec3<i32>(1, 0, 0), tx.y);
+        reflect_back(&acc, here, cell, o, 1u, vec3<i32>(-1, 0, 0), tx.x);
+        reflect_back(&acc, here, cell, o, 2u, vec3<i32>(0, 1, 0), ty.y);
+        reflect_back(&acc, here, cell, o, 3u, vec3<i32>(0, -1, 0), ty.x);
+        reflect_back(&acc, here, cell, o, 4u, vec3<i32>(0, 0, 1), tz.y);
+        reflect_back(&acc, here, cell, o, 5u, vec3<i32>(0, 0, -1), tz.x);
     }
-    dst[o] = r;
-    dst[o + count] = g;
-    dst[o + 2u * count] = b;
-    accum[o] += r;
-    accum[o + count] += g;
-    accum[o + 2u * count] += b;
+    var sum: Rgb;
+    if FIRST {
+        sum = Rgb(here.r + acc.r, here.g + acc.g, here.b + acc.b);
+    } else {
+        sum = Rgb(accum[o] + acc.r, accum[o + count] + acc.g, accum[o + 2u * count] + acc.b);
+    }
+    accum[o] = sum.r;
+    accum[o + count] = sum.g;
+    accum[o + 2u * count] = sum.b;
+    if LAST {
+        resolve_into_textures(id, sum);
+    } else {
+        store(o, acc.r);
+        store(o + count, acc.g);
+        store(o + 2u * count, acc.b);
+    }
 }
 
-@compute @workgroup_size(4, 4, 4)
+// No propagation steps: the injected volume is the sum (pipeline with FIRST and LAST).
+@compute @workgroup_size(8, 4, 2)
 fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = params.grid.resolution;
     if any(id >= vec3<u32>(n)) {
@@ -161,7 +290,32 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let o = grid_index(params.grid, vec3<i32>(id));
     let count = params.grid.cell_count;
-    textureStore(out_r, id, accum[o]);
-    textureStore(out_g, id, accum[o + count]);
-    textureStore(out_b, id, accum[o + 2u * count]);
+    let sum = Rgb(load(o), load(o + count), load(o + 2u * count));
+    accum[o] = sum.r;
+    accum[o + count] = sum.g;
+    accum[o + 2u * count] = sum.b;
+    resolve_into_textures(id, sum);
+}
+
+// Six-direction occlusion: the straight-through transmittance (slot 0) of each cell's six
+// faces into one vec4 per cell. A face on the volume's outer boundary is never crossed.
+@compute @workgroup_size(8, 4, 2)
+fn pack_faces(@builtin(global_invocation_id) id: vec3<u32>) {
+    let n = params.grid.resolution;
+    if any(id >= vec3<u32>(n)) {
+        return;
+    }
+    let cell = vec3<i32>(id);
+    let o = grid_index(params.grid, cell);
+    var packed = vec4<u32>(0u);
+    for (var axis = 0u; axis < 3u; axis++) {
+        let e = vec3<i32>(vec3<u32>(axis) == vec3<u32>(0u, 1u, 2u));
+        let minus = transmittance[o * 15u + axis * 5u];
+        var plus = 1.0;
+        if grid_contains(params.grid, cell + e) {
+            plus = transmittance[grid_index(params.grid, cell + e) * 15u + axis * 5u];
+        }
+        packed[axis] = pack2x16unorm(vec2<f32>(minus, plus));
+    }
+    faces6[o] = packed;
 }

@@ -23,6 +23,19 @@ pub fn compute_pipeline(
     entry: &str,
     layout: &wgpu::BindGroupLayout,
 ) -> wgpu::ComputePipeline {
+    compute_pipeline_with(device, label, module, entry, layout, &[])
+}
+
+/// [`compute_pipeline`] with values for the shader's `override` constants: one pipeline per
+/// combination of settings, so that the shader branches on none of them.
+pub fn compute_pipeline_with(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    layout: &wgpu::BindGroupLayout,
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
         bind_group_layouts: &[Some(layout)],
@@ -33,7 +46,7 @@ pub fn compute_pipeline(
         layout: Some(&pl),
         module,
         entry_point: Some(entry),
-        compilation_options: Default::default(),
+        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
         cache: None,
     })
 }
@@ -122,12 +135,24 @@ pub fn storage_texture_target(
     size: (u32, u32, u32),
     format: TextureFormat,
 ) -> wgpu::Texture {
+    let dimension = if size.2 > 1 { wgpu::TextureDimension::D3 } else { wgpu::TextureDimension::D2 };
+    storage_texture_target_dim(device, label, size, format, dimension)
+}
+
+/// [`storage_texture_target`] of a given dimension (a 3D texture may be one texel deep).
+pub fn storage_texture_target_dim(
+    device: &wgpu::Device,
+    label: &str,
+    size: (u32, u32, u32),
+    format: TextureFormat,
+    dimension: wgpu::TextureDimension,
+) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: size.2 },
         mip_level_count: 1,
         sample_count: 1,
-        dimension: if size.2 > 1 { wgpu::TextureDimension::D3 } else { wgpu::TextureDimension::D2 },
+        dimension,
         format,
         usage: wgpu::TextureUsages::STORAGE_BINDING
             | wgpu::TextureUsages::TEXTURE_BINDING

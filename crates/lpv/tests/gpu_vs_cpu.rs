@@ -315,6 +315,18 @@ fn upload_grid(ctx: &GpuContext, lpv: &Lpv, g: &ShGrid) {
     ctx.queue.write_buffer(lpv.injection_buffer(), 0, bytemuck::cast_slice(&data));
 }
 
+/// Relative tolerance (of the largest coefficient) of a propagated sum: f32 to 1e-5; with
+/// half-precision steps every step's result is rounded to 11 significant bits (relative error
+/// at most 2^-11) and a step's error reaches the sum through every later step, so the sum of
+/// `iterations` steps is within `iterations * 2^-11` of the largest coefficient.
+fn propagation_tolerance(iterations: u32, half: bool) -> f64 {
+    if half {
+        iterations as f64 * (-11f64).exp2()
+    } else {
+        1e-5
+    }
+}
+
 /// Propagates `input` on the GPU (through `transmittance` when given) and returns the volume.
 fn propagate_on_gpu(
     ctx: &GpuContext,
@@ -322,6 +334,23 @@ fn propagate_on_gpu(
     iterations: u32,
     propagation: lpv::PropagationScheme,
     occlusion: Option<reference::geometry::Occlusion>,
+    half: bool,
+    kernel: lpv::PropagationKernel,
+) -> Lpv {
+    propagate_on_gpu_in(ctx, placement_n(input.resolution), input, iterations, propagation, occlusion, half, kernel)
+}
+
+/// [`propagate_on_gpu`] in a volume placed at `grid`.
+#[allow(clippy::too_many_arguments)]
+fn propagate_on_gpu_in(
+    ctx: &GpuContext,
+    grid: GridPlacement,
+    input: &ShGrid,
+    iterations: u32,
+    propagation: lpv::PropagationScheme,
+    occlusion: Option<reference::geometry::Occlusion>,
+    half: bool,
+    kernel: lpv::PropagationKernel,
 ) -> Lpv {
     let n = input.resolution;
     let settings = Settings {
@@ -331,18 +360,16 @@ fn propagate_on_gpu(
         propagation,
         geometry_volume: occlusion.is_some(),
         multiple_bounces: occlusion.is_some_and(|o| o.albedo.is_some()),
+        half_precision_propagation: half,
+        propagation_kernel: kernel,
         ..Settings::preset(Preset::Paper)
     };
     let lpv = Lpv::new(&ctx.device, &settings, 4, 4, 4).expect("valid settings");
     let dummy = Dummy::new(ctx);
     let (dv, cv) = (dummy.depth.create_view(&Default::default()), dummy.color.create_view(&Default::default()));
     let bindings = lpv.bind(&ctx.device, &[], &GBufferInputs { depth: &dv, normal: &cv, albedo: &cv });
-    lpv.prepare(
-        &ctx.queue,
-        &bindings,
-        &FrameParams { placement: placement_n(n), rsms: &[], world_from_clip: Mat4::IDENTITY },
-    )
-    .unwrap();
+    lpv.prepare(&ctx.queue, &bindings, &FrameParams { placement: grid, rsms: &[], world_from_clip: Mat4::IDENTITY })
+        .unwrap();
     upload_grid(ctx, &lpv, input);
     if let Some(o) = occlusion {
         let flat: Vec<f32> = o.transmittance.cells.iter().flat_map(|c| c.iter().flatten().map(|&v| v as f32)).collect();
@@ -370,17 +397,40 @@ fn five_face_propagation_matches_cpu() {
     propagation_matches_cpu_with(lpv::PropagationScheme::FiveFace, 8);
 }
 
+/// Both kernels, f32 and half-precision steps.
+const KERNELS: [(lpv::PropagationKernel, bool); 4] = [
+    (lpv::PropagationKernel::Gather, false),
+    (lpv::PropagationKernel::Gather, true),
+    (lpv::PropagationKernel::Tiled, false),
+    (lpv::PropagationKernel::Tiled, true),
+];
+
 fn propagation_matches_cpu_with(propagation: lpv::PropagationScheme, seed: u64) {
+    for (kernel, half) in KERNELS {
+        propagation_matches_cpu_at(propagation, seed, half, kernel);
+    }
+}
+
+fn propagation_matches_cpu_at(
+    propagation: lpv::PropagationScheme,
+    seed: u64,
+    half: bool,
+    kernel: lpv::PropagationKernel,
+) {
     let ctx = gpu();
     let mut rng = Rand::seed_from_u64(seed);
     let n = 8;
+    // Not a multiple of the workgroup tile (8 x 4 x 2): partial workgroups at the borders.
+    let n = if kernel == lpv::PropagationKernel::Tiled { 9 } else { n };
     let input = random_volume(&mut rng, n);
     // Odd, so that both ping-pong directions run and the last writes the second buffer.
     let iterations = 5;
     let want = reference::propagate_with(&input, iterations, propagation);
-    let lpv = propagate_on_gpu(&ctx, &input, iterations, propagation, None);
+    let lpv = propagate_on_gpu(&ctx, &input, iterations, propagation, None, half, kernel);
 
-    compare_grid(&f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap()), &want, 1e-5, "accumulation");
+    let tol = propagation_tolerance(iterations, half);
+    let what = format!("accumulation, {kernel:?}, half precision {half}");
+    compare_grid(&f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap()), &want, tol, &what);
     let vol = read_volume(&ctx, &lpv);
     let max = want.cells.iter().flat_map(|c| c.iter().flatten()).fold(0.0f64, |a, v| a.max(v.abs()));
     for (cell, (g, w)) in vol.cells.iter().zip(&want.cells).enumerate() {
@@ -388,12 +438,55 @@ fn propagation_matches_cpu_with(propagation: lpv::PropagationScheme, seed: u64) 
             for k in 0..4 {
                 let (g, w) = (g[ch][k], w[ch][k]);
                 assert!(
-                    (g - w).abs() <= 1e-3 * w.abs() + 1e-5 * max,
+                    (g - w).abs() <= 1e-3 * w.abs() + tol * max,
                     "resolved volume cell {cell} ch {ch} k {k}: GPU {g} CPU {w}"
                 );
             }
         }
     }
+}
+
+/// The volume stores each cell's intensity over its cross-section (its radiance), which does not
+/// scale with the cell size: a floor lit with 10 W/m^2 (albedo 0.5) gives the same texels with
+/// 1 cm cells as with 10 m cells, all inside half precision's normal range (6.1e-5 to 65504).
+/// Intensity itself scales with h^2: 1e-4 of these values at 1 cm, 100 times them at 10 m.
+#[test]
+fn resolved_volume_is_the_same_at_1_cm_and_10_m_cells() {
+    let ctx = gpu();
+    let n = 16;
+    let volumes: Vec<ShGrid> = [0.01f32, 10.0]
+        .iter()
+        .map(|&h| {
+            let grid = GridPlacement { origin: Vec3::splat(-0.5 * n as f32 * h), cell_size: h, resolution: n };
+            // One VPL per cell of the second layer: the flux of a floor patch of one cell's area.
+            let vpls: Vec<Vpl> = (0..n * n)
+                .map(|i| Vpl {
+                    position: grid.cell_centre(IVec3::new((i % n) as i32, 1, (i / n) as i32)),
+                    normal: DVec3::Y,
+                    flux: DVec3::splat(0.5 * 10.0 * (h as f64).powi(2)),
+                })
+                .collect();
+            let injected = reference::inject(&vpls, &grid);
+            let six = lpv::PropagationScheme::SixDirection;
+            let lpv = propagate_on_gpu_in(&ctx, grid, &injected, 16, six, None, true, lpv::PropagationKernel::Auto);
+            read_volume(&ctx, &lpv)
+        })
+        .collect();
+    let max = volumes[0].cells.iter().flat_map(|c| c.iter().flatten()).fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(max > 1.0 && max < 65504.0, "largest coefficient {max}");
+    let (mut small, mut normal) = (0, 0);
+    for (a, b) in volumes[0].cells.iter().zip(&volumes[1].cells) {
+        for (va, vb) in a.iter().flatten().zip(b.iter().flatten()) {
+            assert!((va - vb).abs() <= 1e-3 * va.abs() + 1e-6 * max, "1 cm: {va}, 10 m: {vb}");
+            if va.abs() > 1e-4 * max {
+                normal += 1;
+                assert!(va.abs() >= 6.1e-5, "{va} is below half precision's normal range");
+            } else if *va != 0.0 {
+                small += 1;
+            }
+        }
+    }
+    assert!(normal > 4 * small, "{normal} coefficients in range, {small} below 1e-4 of the largest");
 }
 
 #[test]
@@ -508,7 +601,7 @@ fn application_matches_cpu_with(dampening: bool, seed: u64) {
                     lpv::sh::sh_irradiance(&sh[0], -nrm),
                     lpv::sh::sh_irradiance(&sh[1], -nrm),
                     lpv::sh::sh_irradiance(&sh[2], -nrm),
-                ) / (grid.cell_size as f64).powi(2);
+                );
                 let r = alb * e / std::f64::consts::PI;
                 lo = lo.min(r);
                 hi = hi.max(r);
@@ -761,7 +854,8 @@ fn propagation_with_multiple_bounces_matches_cpu() {
 }
 
 fn occluded_propagation_matches_cpu_with(bounces: bool) {
-    for (scheme, seed) in [(lpv::PropagationScheme::SixDirection, 31), (lpv::PropagationScheme::FiveFace, 32)] {
+    let cases = [(lpv::PropagationScheme::SixDirection, 31), (lpv::PropagationScheme::FiveFace, 32)];
+    for ((scheme, seed), (kernel, half)) in cases.into_iter().flat_map(|c| KERNELS.map(|k| (c, k))) {
         let ctx = gpu();
         let mut rng = Rand::seed_from_u64(seed);
         let n = 8;
@@ -784,9 +878,10 @@ fn occluded_propagation_matches_cpu_with(bounces: bool) {
             reference::geometry::Occlusion { transmittance: &t, albedo: if bounces { Some(&albedo) } else { None } };
         let iterations = 5;
         let want = reference::geometry::propagate_occluded(&input, iterations, scheme, Some(occlusion));
-        let lpv = propagate_on_gpu(&ctx, &input, iterations, scheme, Some(occlusion));
-        let label = format!("{scheme:?} occluded accumulation, bounces {bounces}");
-        compare_grid(&f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap()), &want, 1e-5, &label);
+        let lpv = propagate_on_gpu(&ctx, &input, iterations, scheme, Some(occlusion), half, kernel);
+        let label = format!("{scheme:?} occluded accumulation, bounces {bounces}, {kernel:?}, half {half}");
+        let tol = propagation_tolerance(iterations, half);
+        compare_grid(&f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap()), &want, tol, &label);
         // The transmittance (and the albedo) matters: without it the result differs.
         let open = if bounces {
             let one = reference::geometry::Occlusion { albedo: None, ..occlusion };

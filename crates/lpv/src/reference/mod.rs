@@ -2,7 +2,8 @@
 //! these functions on random inputs; the functions themselves are tested for the physical
 //! properties they must have (flux conservation, symmetry, boundedness).
 //!
-//! Units: VPL flux in W, cell SH vectors hold radiant intensity in W/sr, see `docs/technique.md`.
+//! Units: VPL flux in W; the volume's cells hold SH radiant intensity over the cell's
+//! cross-section, `I / h^2` (W m^-2 sr^-1, the cell's radiance), see `docs/technique.md`.
 
 pub mod geometry;
 
@@ -67,7 +68,8 @@ impl ShGrid {
         self.index(c).map(|i| &self.cells[i])
     }
 
-    /// Total flux (W per channel) emitted by all cells: the sphere integral of the intensities.
+    /// The sphere integral of every cell's SH, summed: for a grid of intensities the flux it
+    /// emits (W per channel); for the volume's cell radiance, that flux over `h^2`.
     pub fn total_flux(&self) -> DVec3 {
         let mut f = DVec3::ZERO;
         for cell in &self.cells {
@@ -166,14 +168,16 @@ pub fn vpl_intensity(v: &Vpl) -> [Sh4; 3] {
     [lobe.map(|c| c * f.x), lobe.map(|c| c * f.y), lobe.map(|c| c * f.z)]
 }
 
-/// Injection: every VPL adds its intensity to the cell that contains its injection point.
+/// Injection: every VPL adds its intensity over the cell's cross-section, `I / h^2`, to the
+/// cell that contains its injection point.
 pub fn inject(vpls: &[Vpl], grid: &GridPlacement) -> ShGrid {
     let mut out = ShGrid::zeros(grid.resolution);
+    let inv_area = 1.0 / (grid.cell_size as f64).powi(2);
     for v in vpls.iter().filter(|v| v.flux.max_element() > 0.0) {
         let c = grid.cell_of(v.position);
         if let Some(i) = out.index(c) {
             for (acc, add) in out.cells[i].iter_mut().zip(vpl_intensity(v)) {
-                sh::sh_add_scaled(acc, &add, 1.0);
+                sh::sh_add_scaled(acc, &add, inv_area);
             }
         }
     }
@@ -276,12 +280,11 @@ pub fn sample_trilinear_clamped(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [
     out
 }
 
-/// Irradiance (W/m^2 per channel) on a surface with unit normal `n` from a cell's intensity:
-/// radiance is intensity over the cell's cross-section `cell_size^2`; light that reaches the
+/// Irradiance (W/m^2 per channel) on a surface with unit normal `n` from a cell's radiance
+/// (its intensity over its cross-section, what the volume stores); light that reaches the
 /// surface travels against `n`. Clamped at zero (two-band SH rings negative).
-pub fn irradiance(intensity: &[Sh4; 3], n: DVec3, cell_size: f64) -> DVec3 {
-    let inv_area = 1.0 / (cell_size * cell_size);
-    let e = |ch: usize| (sh::sh_irradiance(&intensity[ch], -n) * inv_area).max(0.0);
+pub fn irradiance(radiance: &[Sh4; 3], n: DVec3) -> DVec3 {
+    let e = |ch: usize| sh::sh_irradiance(&radiance[ch], -n).max(0.0);
     DVec3::new(e(0), e(1), e(2))
 }
 
@@ -299,7 +302,13 @@ pub fn indirect_radiance(g: &ShGrid, grid: &GridPlacement, p: DVec3, n: DVec3, a
 /// `factor = clamp(1 - (E_b - E_f) / (2 E(p)), 0, 1)`, 1 where `dE/dn >= 0`.
 pub fn dampening_factor(g: &ShGrid, grid: &GridPlacement, p: DVec3, n: DVec3) -> f64 {
     let s = grid.cell_size as f64;
-    let lum = |x: DVec3| irradiance(&sample_trilinear_clamped(g, grid, x), n, s).dot(LUMINANCE);
+    // The luminance of the volume's SH (what the GPU keeps in its luminance volume), then the
+    // irradiance, clamped at zero.
+    let lum = |x: DVec3| {
+        let c = sample_trilinear_clamped(g, grid, x);
+        let l: Sh4 = std::array::from_fn(|k| LUMINANCE.x * c[0][k] + LUMINANCE.y * c[1][k] + LUMINANCE.z * c[2][k]);
+        sh::sh_irradiance(&l, -n).max(0.0)
+    };
     let (e0, ef, eb) = (lum(p), lum(p + 0.5 * s * n), lum(p - 0.5 * s * n));
     if eb > ef && e0 > 0.0 {
         (1.0 - (eb - ef) / (2.0 * e0)).clamp(0.0, 1.0)
@@ -318,7 +327,7 @@ pub fn indirect_radiance_with(
     dampening: bool,
 ) -> DVec3 {
     let sh = sample_trilinear(g, grid, p);
-    let e = irradiance(&sh, n, grid.cell_size as f64);
+    let e = irradiance(&sh, n);
     let factor = if dampening && e.max_element() > 0.0 { dampening_factor(g, grid, p, n) } else { 1.0 };
     albedo * e * factor / PI
 }
@@ -434,7 +443,7 @@ mod tests {
             Vpl { position: DVec3::new(1.9, 0.1, 1.2), normal: DVec3::new(0.0, 0.6, 0.8), flux: DVec3::splat(0.5) },
             Vpl { position: DVec3::new(-0.1, 0.3, 0.3), normal: DVec3::Y, flux: DVec3::splat(100.0) },
         ];
-        let f = inject(&vpls, &g).total_flux();
+        let f = inject(&vpls, &g).total_flux() * (g.cell_size as f64).powi(2);
         assert!((f - DVec3::new(1.5, 2.5, 3.5)).abs().max_element() < 1e-12, "{f}");
     }
 
@@ -466,7 +475,7 @@ mod tests {
             assert!((sum - inside).abs().max_element() < 1e-9, "{sum} vs {inside}");
         }
         // And the SH that reaches the grid keeps its flux too.
-        let f = inject(&quarter, &g).total_flux();
+        let f = inject(&quarter, &g).total_flux() * (g.cell_size as f64).powi(2);
         assert!((f - inside).abs().max_element() < 1e-9);
     }
 
@@ -488,7 +497,7 @@ mod tests {
             let t = i as f64 * 0.377;
             let p = DVec3::new(t % 3.0, (t * 1.3) % 3.0, (t * 0.7) % 3.0);
             let n = DVec3::new(t.cos(), t.sin(), (t * 0.5).cos()).normalize();
-            let e = irradiance(&sample_trilinear(&acc, &g, p), n, 0.5);
+            let e = irradiance(&sample_trilinear(&acc, &g, p), n);
             assert!(e.min_element() >= 0.0, "{e}");
         }
     }
@@ -523,15 +532,14 @@ mod tests {
 
     #[test]
     fn uniform_radiance_field_gives_pi_l_irradiance() {
-        // Cell intensity I = L h^2 in every direction -> radiance L -> E = pi L.
+        // Cell radiance L in every direction -> E = pi L.
         let g = grid(3);
         let l = 2.0;
         let mut s = ShGrid::zeros(3);
         for c in &mut s.cells {
-            let dc = l * 0.25 / sh::SH_C0; // h = 0.5, h^2 = 0.25
-            *c = [[dc, 0.0, 0.0, 0.0]; 3];
+            *c = [[l / sh::SH_C0, 0.0, 0.0, 0.0]; 3];
         }
-        let e = irradiance(&sample_trilinear(&s, &g, DVec3::splat(0.75)), DVec3::Y, 0.5);
+        let e = irradiance(&sample_trilinear(&s, &g, DVec3::splat(0.75)), DVec3::Y);
         assert!((e.x - PI * l).abs() < 1e-12, "{e}");
     }
 
@@ -545,14 +553,15 @@ mod tests {
         let n = 33;
         let g = grid(n);
         let mut s = ShGrid::zeros(n);
-        let lobe = sh::sh_project_cosine_lobe(DVec3::Y).map(|c| c / PI);
+        // 1 W per cell: intensity lobe / pi over the cross-section h^2.
+        let lobe = sh::sh_project_cosine_lobe(DVec3::Y).map(|c| c / (PI * 0.5 * 0.5));
         for z in 0..n as i32 {
             for x in 0..n as i32 {
                 s.cells[g.cell_index(IVec3::new(x, 2, z))] = [lobe; 3];
             }
         }
         let exitance = 1.0 / (0.5 * 0.5);
-        let e_at = |acc: &ShGrid, y: i32| irradiance(acc.get(IVec3::new(16, y, 16)).unwrap(), DVec3::NEG_Y, 0.5).x;
+        let e_at = |acc: &ShGrid, y: i32| irradiance(acc.get(IVec3::new(16, y, 16)).unwrap(), DVec3::NEG_Y).x;
         let ratios: Vec<f64> = [8, 16, 32].iter().map(|&k| e_at(&propagate(&s, k), 3) / exitance).collect();
         println!("E / M one cell above the plane after 8, 16, 32 iterations: {ratios:.3?}");
         assert!((ratios[1] - 1.0).abs() < 0.15, "after 16 iterations E / M = {}", ratios[1]);
