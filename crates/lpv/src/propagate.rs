@@ -87,11 +87,13 @@ pub(crate) struct Propagate {
     resolve: wgpu::ComputePipeline,
     /// Six directions with occlusion: packs the transmittance the steps read into `faces6`.
     pack_faces: Option<wgpu::ComputePipeline>,
-    /// `[a -> b, b -> c, c -> b]`: the injected volume `a` is read by the first step only.
-    groups: [wgpu::BindGroup; 3],
+    /// `[a -> y, y -> b, b -> c, c -> b]`: the first step reads the injected volume `a` and
+    /// writes its result `y`, which every later step reads too (propagate.wgsl).
+    groups: [wgpu::BindGroup; 4],
     params: wgpu::Buffer,
     b: wgpu::Buffer,
     c: wgpu::Buffer,
+    y: wgpu::Buffer,
     faces6: wgpu::Buffer,
     resolution: u32,
 }
@@ -132,6 +134,8 @@ impl Propagate {
                 util::storage(8, true),
                 util::storage(9, false),
                 util::storage_texture(10, VOLUME_FORMAT, d3),
+                util::storage(11, true),
+                util::storage(12, true),
             ],
         );
         let faces = match config.scheme {
@@ -181,7 +185,11 @@ impl Propagate {
         };
         let b = buffer("lpv.volume.b");
         let c = buffer("lpv.volume.c");
-        let group = |label: &str, src: &wgpu::Buffer, dst: &wgpu::Buffer| {
+        let y = buffer("lpv.volume.first_step");
+        // The first step's result is bound for reading in every group but the one that writes
+        // it (a buffer may not be bound read-only and writable in one dispatch): that group
+        // binds the other ping-pong volume there, which the first step does not read.
+        let group = |label: &str, src: &wgpu::Buffer, dst: &wgpu::Buffer, first: &wgpu::Buffer| {
             util::bind_group(
                 device,
                 label,
@@ -198,15 +206,18 @@ impl Propagate {
                     (8, face_albedo.as_entire_binding()),
                     (9, faces6.as_entire_binding()),
                     (10, wgpu::BindingResource::TextureView(&volume[3])),
+                    (11, a.as_entire_binding()),
+                    (12, first.as_entire_binding()),
                 ],
             )
         };
         let groups = [
-            group("lpv.propagate.a_to_b", a, &b),
-            group("lpv.propagate.b_to_c", &b, &c),
-            group("lpv.propagate.c_to_b", &c, &b),
+            group("lpv.propagate.a_to_y", a, &y, &c),
+            group("lpv.propagate.y_to_b", &y, &b, &y),
+            group("lpv.propagate.b_to_c", &b, &c, &y),
+            group("lpv.propagate.c_to_b", &c, &b, &y),
         ];
-        Self { steps, resolve, pack_faces, groups, params, b, c, faces6, resolution }
+        Self { steps, resolve, pack_faces, groups, params, b, c, y, faces6, resolution }
     }
 
     pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, scheme: PropagationScheme) {
@@ -238,7 +249,11 @@ impl Propagate {
                 (false, true) => &self.steps[2],
                 (true, true) => &self.steps[3],
             };
-            let group = if first { 0 } else { 1 + (i as usize - 1) % 2 };
+            let group = match i {
+                0 => 0,
+                1 => 1,
+                _ => 2 + (i as usize - 2) % 2,
+            };
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &self.groups[group], &[]);
             pass.dispatch_workgroups(g[0], g[1], g[2]);
@@ -246,7 +261,7 @@ impl Propagate {
     }
 
     pub fn gpu_bytes(&self) -> u64 {
-        self.params.size() + self.b.size() + self.c.size() + self.faces6.size()
+        self.params.size() + self.b.size() + self.c.size() + self.y.size() + self.faces6.size()
     }
 }
 

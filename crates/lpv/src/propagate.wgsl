@@ -1,7 +1,11 @@
-// lpv.propagate: one propagation step per dispatch, a gather from the six axial neighbours,
-// with the running sum kept in `accum`; the last step also resolves the sum into the
-// filterable 3D textures. Prepended: sh.wgsl.
-// CPU reference: reference::geometry::propagate_step_occluded.
+// lpv.propagate: one propagation step per dispatch, a gather from the six axial neighbours;
+// the last step also resolves the sum into the filterable 3D textures. Prepended: sh.wgsl.
+// CPU reference: reference::geometry::propagate_occluded.
+//
+// The sum of the injected volume x and its I steps, x + P1 x + P P1 x + ... + P^(I-1) P1 x
+// (P1 the first, unoccluded step, P every later one), is evaluated Horner-style: y = P1 x,
+// t1 = y, t(j+1) = y + P t(j), sum = x + t(I). Each step reads its source and y and writes
+// one volume: no running sum to read and write per step.
 //
 // Specialised per pipeline (override constants, one pipeline per combination): no branch on a
 // uniform, and every neighbour and face written out or in loops of a constant trip count, so
@@ -13,9 +17,10 @@ override FACES: u32 = 1u;
 override OCCLUSION: bool = false;
 // With occlusion: reflect the blocked flux back, times the face's albedo.
 override BOUNCES: bool = false;
-// The source is the injected volume (f32, the layout lpv.inject writes); the sum starts from it.
+// The first step: the source is the injected volume x (f32, the layout lpv.inject writes) and
+// the step writes y = P1 x.
 override FIRST: bool = false;
-// The last step: resolve the sum into the textures; nothing reads a destination after it.
+// The last step: writes the sum x + y + P t into `accum` and the textures.
 override LAST: bool = false;
 // Ping-pong volumes in half precision (two u32 per SH vector) instead of f32.
 override HALF: bool = true;
@@ -53,8 +58,12 @@ struct PropagateParams {
 // is off, else four halves packed in one vec2<u32>.
 @group(0) @binding(1) var<storage, read> src: array<vec2<u32>>;
 @group(0) @binding(2) var<storage, read_write> dst: array<vec2<u32>>;
-// [channel][cell] f32 SH vectors: the sum of the injected volume and every step.
+// [channel][cell] f32 SH vectors: the sum of the injected volume and every step (last step).
 @group(0) @binding(3) var<storage, read_write> accum: array<vec4<f32>>;
+// The injected volume x, f32.
+@group(0) @binding(11) var<storage, read> injected: array<vec4<f32>>;
+// y = P1 x, the first step's result, in the ping-pong format.
+@group(0) @binding(12) var<storage, read> first_step: array<vec2<u32>>;
 @group(0) @binding(4) var out_r: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(5) var out_g: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(6) var out_b: texture_storage_3d<rgba16float, write>;
@@ -84,6 +93,14 @@ fn load(i: u32) -> vec4<f32> {
         return bitcast<vec4<f32>>(vec4<u32>(src[2u * i], src[2u * i + 1u]));
     }
     let h = src[i];
+    return vec4<f32>(unpack2x16float(h.x), unpack2x16float(h.y));
+}
+
+fn load_first_step(i: u32) -> vec4<f32> {
+    if !HALF {
+        return bitcast<vec4<f32>>(vec4<u32>(first_step[2u * i], first_step[2u * i + 1u]));
+    }
+    let h = first_step[i];
     return vec4<f32>(unpack2x16float(h.x), unpack2x16float(h.y));
 }
 
@@ -263,16 +280,17 @@ fn propagate(
         reflect_back(&acc, here, cell, o, 4u, vec3<i32>(0, 0, 1), tz.y);
         reflect_back(&acc, here, cell, o, 5u, vec3<i32>(0, 0, -1), tz.x);
     }
-    var sum: Rgb;
-    if FIRST {
-        sum = Rgb(here.r + acc.r, here.g + acc.g, here.b + acc.b);
-    } else {
-        sum = Rgb(accum[o] + acc.r, accum[o + count] + acc.g, accum[o + 2u * count] + acc.b);
+    if !FIRST {
+        // t(j+1) = y + P t(j)
+        acc.r += load_first_step(o);
+        acc.g += load_first_step(o + count);
+        acc.b += load_first_step(o + 2u * count);
     }
-    accum[o] = sum.r;
-    accum[o + count] = sum.g;
-    accum[o + 2u * count] = sum.b;
     if LAST {
+        let sum = Rgb(injected[o] + acc.r, injected[o + count] + acc.g, injected[o + 2u * count] + acc.b);
+        accum[o] = sum.r;
+        accum[o + count] = sum.g;
+        accum[o + 2u * count] = sum.b;
         resolve_into_textures(id, sum);
     } else {
         store(o, acc.r);
@@ -290,7 +308,7 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let o = grid_index(params.grid, vec3<i32>(id));
     let count = params.grid.cell_count;
-    let sum = Rgb(load(o), load(o + count), load(o + 2u * count));
+    let sum = Rgb(injected[o], injected[o + count], injected[o + 2u * count]);
     accum[o] = sum.r;
     accum[o + count] = sum.g;
     accum[o + 2u * count] = sum.b;
