@@ -1,5 +1,6 @@
 //! `lpv`: render a scene with light propagation volumes and measure it.
 
+mod bench;
 mod compare;
 mod export;
 mod output;
@@ -8,7 +9,7 @@ mod stability;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use lpv::context::GpuContext;
-use lpv::timing::{median, GpuTimer};
+use lpv::timing::{median, FrameTimes, GpuTimer};
 use lpv_render::{auto_exposure, RenderSettings, Renderer};
 use lpv_scene::Scene;
 use std::collections::BTreeMap;
@@ -36,6 +37,13 @@ enum Command {
     /// Measure flicker: the view and the sun stay fixed while the volume (and the RSM) follows
     /// a point moving in sub-cell steps, then the sun turns slowly; with snapping on and off.
     Stability(stability::StabilityArgs),
+    /// Time every pass over many frames (median, p10, p90) beside its roofline: the least time
+    /// its memory traffic and arithmetic take on this adapter, measured in the same run.
+    Bench(bench::BenchArgs),
+    /// Speed-up per pass between two builds' bench files (tools/bench-compare.sh):
+    /// `lpv bench-report OLD.json... -- NEW.json...`.
+    #[command(hide = true)]
+    BenchReport(bench::BenchReportArgs),
 }
 
 #[derive(clap::Args)]
@@ -353,6 +361,8 @@ fn main() {
         }
         Command::Compare(args) => compare::run(&args.ours, &args.reference, args.json),
         Command::Stability(args) => stability::run(&args),
+        Command::Bench(args) => bench::run(&args),
+        Command::BenchReport(args) => bench::report(&args),
     };
     if let Err(e) = result {
         eprintln!("error: {}", one_line(&e));
@@ -456,20 +466,26 @@ fn render(args: &RenderArgs) -> Result<()> {
         eprintln!("warning: adapter '{}' has no timestamp queries; timings.json holds no pass times", ctx.info.name);
     }
     let mut samples: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    // A pass that runs once per light (shadow, rsm, downsample, inject) counts its sum.
+    let mut add = |times: FrameTimes| {
+        let mut frame: BTreeMap<String, f64> = BTreeMap::new();
+        for s in times.spans {
+            *frame.entry(pass_key(s.label)).or_default() += s.ms;
+        }
+        for (k, ms) in frame {
+            samples.entry(k).or_default().push(ms);
+        }
+        samples.entry("frame".into()).or_default().push(times.frame_ms);
+    };
+    // The timer reads finished frames back while the GPU runs the next ones: no wait per frame.
     for _ in 0..args.frames {
         renderer.render(&ctx, timer.as_mut())?;
-        if let Some(t) = &timer {
-            let times = t.read(&ctx.device).context("reading GPU timestamps")?;
-            // A pass that runs once per light (shadow, rsm, downsample, inject) counts its sum.
-            let mut frame: BTreeMap<String, f64> = BTreeMap::new();
-            for s in times.spans {
-                *frame.entry(pass_key(s.label)).or_default() += s.ms;
-            }
-            for (k, ms) in frame {
-                samples.entry(k).or_default().push(ms);
-            }
-            samples.entry("frame".into()).or_default().push(times.frame_ms);
+        if let Some(t) = timer.as_mut() {
+            t.poll().context("reading GPU timestamps")?.into_iter().for_each(&mut add);
         }
+    }
+    if let Some(t) = timer.as_mut() {
+        t.finish().context("reading GPU timestamps")?.into_iter().for_each(&mut add);
     }
     let images = renderer.read_images(&ctx)?;
     let passes: BTreeMap<String, f64> = samples.into_iter().map(|(k, mut v)| (k, median(&mut v))).collect();

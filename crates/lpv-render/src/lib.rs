@@ -320,6 +320,11 @@ impl Renderer {
         self.lpv.passes()
     }
 
+    /// The least traffic and arithmetic of the technique's passes per frame (`lpv::cost`).
+    pub fn lpv_pass_costs(&self) -> Vec<lpv::cost::PassCost> {
+        self.lpv.pass_costs(&self.lpv_bindings)
+    }
+
     /// Encode and submit one frame; with `timer`, every pass is timed.
     pub fn render(&mut self, ctx: &GpuContext, mut timer: Option<&mut GpuTimer>) -> Result<(), RenderError> {
         let (queue, device) = (&ctx.queue, &ctx.device);

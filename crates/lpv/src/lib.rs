@@ -18,12 +18,14 @@
 
 mod apply;
 pub mod context;
+pub mod cost;
 mod downsample;
 mod geometry;
 pub mod grid;
 mod inject;
 mod propagate;
 pub mod reference;
+pub mod roofline;
 pub mod sh;
 pub mod timing;
 pub mod util;
@@ -161,6 +163,8 @@ pub struct LpvBindings {
     apply: wgpu::BindGroup,
     /// Sources: the RSMs in order, then the G-buffer.
     geometry: Option<geometry::GeometryBinding>,
+    /// The bound textures' texel sizes, for [`Lpv::pass_costs`].
+    texels: cost::InputTexels,
 }
 
 impl LpvBindings {
@@ -329,6 +333,7 @@ impl Lpv {
             rsms: rsms.iter().map(|r| self.downsample.bind(device, r)).collect(),
             apply: self.apply.bind(device, gbuffer, &self.volume_views),
             geometry,
+            texels: cost::InputTexels::of(rsms, gbuffer),
         }
     }
 
@@ -511,6 +516,21 @@ impl Lpv {
     pub fn debug_vpls(&self) -> [&wgpu::Texture; 3] {
         let t = &self.downsample.output().textures;
         [&t[0], &t[1], &t[2]]
+    }
+
+    /// The least traffic and arithmetic of each pass of [`Lpv::passes`] per frame, with these
+    /// settings and bindings (see [`cost`]).
+    pub fn pass_costs(&self, bindings: &LpvBindings) -> Vec<cost::PassCost> {
+        let out = self.apply.output.size();
+        cost::passes(&cost::CostInputs {
+            settings: self.settings.clone(),
+            elements: cost::Elements::CURRENT,
+            rsm_size: self.downsample.rsm_size,
+            rsm_count: bindings.rsms.len() as u32,
+            width: out.width,
+            height: out.height,
+            texels: bindings.texels,
+        })
     }
 
     /// Bytes of GPU memory held by the technique.

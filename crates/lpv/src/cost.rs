@@ -1,0 +1,388 @@
+//! What each compute pass of the technique must at least move and compute per frame, counted
+//! from its sizes: with a measured [`crate::roofline::Roofline`] it gives the least time the
+//! pass can take, and how far the kernel is from it.
+//!
+//! The counts are a floor, not a simulation: every buffer element and texel the pass needs is
+//! read once and every one it produces written once (no cache misses, no re-reads of
+//! neighbours), and the arithmetic is the shader's own ALU work (an FMA is 2 flops; texture
+//! filtering, done by fixed-function units on GPUs, and integer index arithmetic are not
+//! counted). Each pass has one function below whose doc comment says what it counts.
+//!
+//! The element sizes of the technique's own buffers are [`Elements`], in one place: when a pass
+//! changes its storage (e.g. f16 propagation buffers), [`Elements::CURRENT`] changes with it.
+
+use crate::{PropagationScheme, Settings};
+
+/// Bytes one pass moves and the floating-point operations it does, per frame (summed over
+/// lights for the passes that run once per light).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PassCost {
+    /// The pass's timing label (`lpv.propagate`).
+    pub label: &'static str,
+    pub bytes_read: u64,
+    pub bytes_written: u64,
+    pub flops: u64,
+}
+
+impl PassCost {
+    /// Bytes read plus bytes written.
+    pub fn bytes(&self) -> u64 {
+        self.bytes_read + self.bytes_written
+    }
+}
+
+/// Bytes of the elements of the technique's buffers and textures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Elements {
+    /// One SH vector (4 coefficients) of one colour channel in the propagation ping-pong
+    /// buffers and the injection buffer: `vec4<f32>` (propagate.wgsl `src`, `dst`).
+    pub propagation_sh: u64,
+    /// One SH vector of one colour channel in the accumulation buffer (`accum`): `vec4<f32>`.
+    pub accumulation_sh: u64,
+    /// One texel of the resolved volume textures ([`crate::VOLUME_FORMAT`]).
+    pub volume_texel: u64,
+    /// One texel of each of the three VPL images (position, normal, flux) of `lpv.downsample`.
+    pub vpl_texel: u64,
+    /// One texel of the indirect output ([`crate::INDIRECT_FORMAT`]).
+    pub indirect_texel: u64,
+    /// One blocking value of the geometry volume (6 per source and geometry cell) and one
+    /// albedo-sum value (4 per geometry cell): f32 atomics.
+    pub geometry_value: u64,
+    /// One face transmittance (15 per cell) of `lpv.geometry_resolve`: f32.
+    pub transmittance: u64,
+    /// One face albedo (3 per cell) of `lpv.geometry_resolve`: rgba f32.
+    pub face_albedo: u64,
+}
+
+impl Elements {
+    /// The element sizes the passes use today.
+    pub const CURRENT: Elements = Elements {
+        propagation_sh: 16,
+        accumulation_sh: 16,
+        // Rgba16Float
+        volume_texel: 8,
+        // Rgba32Float (downsample::VPL_FORMAT)
+        vpl_texel: 16,
+        // Rgba32Float
+        indirect_texel: 16,
+        geometry_value: 4,
+        transmittance: 4,
+        face_albedo: 16,
+    };
+}
+
+/// Bytes per texel of the renderer's inputs, as bound ([`crate::RsmInputs`],
+/// [`crate::GBufferInputs`]): depth, normal and flux (or albedo).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InputTexels {
+    pub rsm: [u64; 3],
+    pub gbuffer: [u64; 3],
+}
+
+impl InputTexels {
+    /// The texel sizes of the bound views' formats (the first RSM's: they share one format).
+    pub(crate) fn of(rsms: &[crate::RsmInputs], gbuffer: &crate::GBufferInputs) -> Self {
+        let bytes = |v: &wgpu::TextureView| texel_bytes(v.texture().format());
+        let rsm = rsms.first().map_or([0; 3], |r| [bytes(r.depth), bytes(r.normal), bytes(r.flux)]);
+        Self { rsm, gbuffer: [bytes(gbuffer.depth), bytes(gbuffer.normal), bytes(gbuffer.albedo)] }
+    }
+}
+
+/// Bytes of one texel of `format` (the depth aspect of a depth format).
+pub fn texel_bytes(format: wgpu::TextureFormat) -> u64 {
+    format
+        .block_copy_size(None)
+        .or_else(|| format.block_copy_size(Some(wgpu::TextureAspect::DepthOnly)))
+        .map_or(4, u64::from)
+}
+
+/// Everything the counts depend on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CostInputs {
+    pub settings: Settings,
+    pub elements: Elements,
+    /// RSM texels per side, and RSMs (lights) injected per frame.
+    pub rsm_size: u32,
+    pub rsm_count: u32,
+    /// Output (G-buffer) size in pixels.
+    pub width: u32,
+    pub height: u32,
+    pub texels: InputTexels,
+}
+
+// Flops of the building blocks, as the shaders write them.
+/// `m * vec4(p, 1)`: 12 FMA and 4 multiplies (the `1` saves none of the adds).
+const MAT4_VEC4: u64 = 12 * 2 + 4;
+/// `world_from_ndc`: the product, then 3 divides by `w`.
+const UNPROJECT: u64 = MAT4_VEC4 + 3;
+/// `dot` of vec3: 1 multiply and 2 FMA; of vec4: 1 multiply and 3 FMA.
+const DOT3: u64 = 1 + 2 * 2;
+const DOT4: u64 = 1 + 3 * 2;
+/// `normalize` of vec3: a dot, an inverse square root, 3 multiplies.
+const NORMALIZE3: u64 = DOT3 + 1 + 3;
+/// `grid_cell_of`: 3 subtracts and 3 divides (floor not counted).
+const CELL_OF: u64 = 6;
+/// `texel_ndc`: 2 adds, 2 divides, 2 FMA.
+const TEXEL_NDC: u64 = 2 + 2 + 2 * 2;
+
+/// The costs of the passes these inputs run, in [`crate::Lpv::PASSES`] order.
+pub fn passes(c: &CostInputs) -> Vec<PassCost> {
+    let mut v = vec![downsample(c), inject(c)];
+    if c.settings.geometry_volume {
+        v.push(geometry_inject(c));
+        v.push(geometry_resolve(c));
+    }
+    v.push(propagate(c));
+    v.push(apply(c));
+    v
+}
+
+fn cells(c: &CostInputs) -> u64 {
+    (c.settings.grid_resolution as u64).pow(3)
+}
+
+/// `lpv.downsample`, per RSM: level 0 reads every RSM texel's depth, normal and flux once and
+/// writes the three VPL images at half the RSM size (or the RSM size when it is the injection
+/// resolution); each further level reads the previous level's three images and writes three
+/// at half its size, down to the injection resolution. Arithmetic: per RSM texel the surfel
+/// (unprojection, normal and light-direction normalization, the shifts: 3 FMA x 2 and 3
+/// multiplies + 3 adds), per candidate of a merge its luminance twice, its cell twice and the
+/// weighted sums of flux (3 adds), normal and position (3 FMA each).
+pub fn downsample(c: &CostInputs) -> PassCost {
+    let e = &c.elements;
+    let rsm = c.rsm_size as u64;
+    let inj = c.settings.injection_resolution as u64;
+    let level0 = if rsm == inj { rsm } else { rsm / 2 };
+    let [d, n, f] = c.texels.rsm;
+    let mut read = rsm * rsm * (d + n + f);
+    let mut written = level0 * level0 * 3 * e.vpl_texel;
+    let surfel = TEXEL_NDC + UNPROJECT + 2 * NORMALIZE3 + 3 + 3 * 2 * 2 + 3 + 3 + 3;
+    let merge_per_candidate = 2 * DOT3 + 2 * CELL_OF + 3 + 2 * 3 * 2;
+    let mut flops = rsm * rsm * (surfel + merge_per_candidate);
+    let mut size = level0;
+    while size > inj {
+        read += size * size * 3 * e.vpl_texel;
+        size /= 2;
+        written += size * size * 3 * e.vpl_texel;
+        flops += 4 * size * size * merge_per_candidate;
+    }
+    let k = c.rsm_count as u64;
+    PassCost { label: "lpv.downsample", bytes_read: k * read, bytes_written: k * written, flops: k * flops }
+}
+
+/// `lpv.inject`, per RSM: every VPL's position, normal and flux texel read once; the SH vectors
+/// of the cells they land in read and written once (3 channels; at most one cell per VPL and
+/// at most every cell). Arithmetic per VPL: its cell, the cosine lobe (3 multiplies, times
+/// 1/pi: 4), the lobe times each channel's flux (12 multiplies) and the 12 atomic adds.
+pub fn inject(c: &CostInputs) -> PassCost {
+    let e = &c.elements;
+    let vpls = (c.settings.injection_resolution as u64).pow(2);
+    let touched = vpls.min(cells(c)) * 3 * e.propagation_sh;
+    let flops = vpls * (CELL_OF + 3 + 4 + 12 + 12);
+    let k = c.rsm_count as u64;
+    PassCost {
+        label: "lpv.inject",
+        bytes_read: k * (vpls * 3 * e.vpl_texel + touched),
+        bytes_written: k * touched,
+        flops: k * flops,
+    }
+}
+
+/// `lpv.geometry_inject`: every texel of every source (each RSM, then the G-buffer) read once
+/// (depth, normal, albedo or flux); each source's geometry cells that its texels land in (at
+/// most one per texel, at most `(n + 1)^3`) read and written once, 6 blocking values, and as
+/// many albedo cells, 4 values. Arithmetic per texel: five unprojections (the point, two
+/// neighbours, the view ray's two ends), the footprint (two differences, a cross product, its
+/// dot with the ray, the cap: 3 multiplies and a square root), the ray's normalization, the
+/// surface normal's, the cosine, the cell (9), the weight (2), the band-0/2 projection of
+/// |n.w| (15 for the basis, 6 multiplies), blocking and albedo times the weight (6 + 6), the
+/// run sums (10 adds) and the atomic adds (10).
+pub fn geometry_inject(c: &CostInputs) -> PassCost {
+    let e = &c.elements;
+    let geometry_cells = (c.settings.grid_resolution as u64 + 1).pow(3);
+    let rsm_texels = (c.rsm_size as u64).pow(2);
+    let gbuffer_texels = c.width as u64 * c.height as u64;
+    let [rd, rn, rf] = c.texels.rsm;
+    let [gd, gn, ga] = c.texels.gbuffer;
+    let k = c.rsm_count as u64;
+    let read_texels = k * rsm_texels * (rd + rn + rf) + gbuffer_texels * (gd + gn + ga);
+    let touched =
+        (k * rsm_texels.min(geometry_cells) + gbuffer_texels.min(geometry_cells)) * (6 + 4) * e.geometry_value;
+    let per_texel = TEXEL_NDC
+        + 5 * UNPROJECT
+        + 2 * 3
+        + 9
+        + DOT3
+        + 3
+        + 1
+        + 2 * NORMALIZE3
+        + 3
+        + DOT3
+        + 9
+        + 2
+        + 15
+        + 6
+        + 12
+        + 10
+        + 10;
+    let texels = k * rsm_texels + gbuffer_texels;
+    PassCost {
+        label: "lpv.geometry_inject",
+        bytes_read: read_texels + touched,
+        bytes_written: touched,
+        flops: texels * per_texel,
+    }
+}
+
+/// `lpv.geometry_resolve`: every source's geometry volume (6 values per geometry cell) and the
+/// albedo volume (4) read once; per cell the 15 face transmittances and 3 face albedos written
+/// once. Arithmetic per cell, for each of 3 axes and 5 directions: the direction (a
+/// normalization and 3 FMA), its band-0/2 basis (15), per source four 6-term blocking dot
+/// products (1 multiply, 5 FMA: 11 each), their sum and its scaling (3 adds, a dot, a divide,
+/// a max); per axis the albedo sum (12 adds) and its normalization (3 divides); and the
+/// transmittance 1 - b (1).
+pub fn geometry_resolve(c: &CostInputs) -> PassCost {
+    let e = &c.elements;
+    let geometry_cells = (c.settings.grid_resolution as u64 + 1).pow(3);
+    let sources = c.rsm_count as u64 + 1;
+    let read = geometry_cells * (sources * 6 + 4) * e.geometry_value;
+    let written = cells(c) * (15 * e.transmittance + 3 * e.face_albedo);
+    let per_direction = NORMALIZE3 + 3 * 2 + 15 + sources * (4 * 11 + 3 + DOT3 + 1 + 1) + 1;
+    let flops = cells(c) * 3 * (5 * per_direction + 12 + 3);
+    PassCost { label: "lpv.geometry_resolve", bytes_read: read, bytes_written: written, flops }
+}
+
+/// `lpv.propagate`: per iteration, the source volume (3 channels x one SH vector per cell) read
+/// once, the destination written once, the accumulation read and written once; the 15
+/// transmittances per cell read once in the occluded iterations (all but the first when the
+/// geometry volume is on), the 3 face albedos per cell too with multiple bounces. Then the
+/// resolve: the accumulation read once, the three volume textures written once. Arithmetic per
+/// iteration and pair of a cell and a neighbour inside the grid (`6 n^2 (n - 1)` pairs), for
+/// each face it sends through (1, or 5 with [`PropagationScheme::FiveFace`]): three dot
+/// products with the face's basis and three lobe FMAs (3 x 7 + 3 x 4 x 2); the face's basis
+/// (4 multiplies, 3 for its cosine lobe, 4 for 1/pi), plus 5 multiplies with occlusion; with
+/// bounces the same pairs again: three dot products, the blocked fraction (2 + 4 multiplies),
+/// and per pair the reflected flux (6 multiplies) and its lobe (3 channels x 4 FMA); per cell
+/// the 12 accumulation adds.
+pub fn propagate(c: &CostInputs) -> PassCost {
+    let e = &c.elements;
+    let s = &c.settings;
+    let cells = cells(c);
+    let n = s.grid_resolution as u64;
+    let pairs = 6 * n * n * (n - 1);
+    let faces = match s.propagation {
+        PropagationScheme::SixDirection => 1,
+        PropagationScheme::FiveFace => 5,
+    };
+    let iterations = s.iterations as u64;
+    let occluded = if s.geometry_volume { iterations.saturating_sub(1) } else { 0 };
+    let bounces = if s.multiple_bounces && s.geometry_volume { occluded } else { 0 };
+    let volume = cells * 3;
+    let read = iterations * volume * (e.propagation_sh + e.accumulation_sh)
+        + occluded * cells * 15 * e.transmittance
+        + bounces * cells * 3 * e.face_albedo
+        + volume * e.accumulation_sh;
+    let written = iterations * volume * (e.propagation_sh + e.accumulation_sh) + volume * e.volume_texel;
+    let per_face = 3 * DOT4 + 3 * 4 * 2 + 4 + 3 + 4;
+    let bounce = pairs * (faces * (3 * DOT4 + 2 + 4) + 6 + 3 * 4 * 2);
+    let flops = iterations * (pairs * faces * per_face + cells * 12) + occluded * pairs * faces * 5 + bounces * bounce;
+    PassCost { label: "lpv.propagate", bytes_read: read, bytes_written: written, flops }
+}
+
+/// `lpv.apply`: every pixel's depth, normal and albedo read once and its radiance written
+/// once; the three volume textures read once. Arithmetic per pixel: its position (texel_ndc,
+/// unprojection), the volume coordinate (3 subtracts, 3 divides), the normal's normalization,
+/// one irradiance lookup (the coordinate again; three cosine lobes and dot products, 3 x 10;
+/// the cell area and its inverse, 2; 3 multiplies), the luminance, the albedo product (6); with
+/// dampening two more lookups with their offset points (3 FMA each) and luminances, and the
+/// factor (4).
+pub fn apply(c: &CostInputs) -> PassCost {
+    let e = &c.elements;
+    let pixels = c.width as u64 * c.height as u64;
+    let [d, n, a] = c.texels.gbuffer;
+    let read = pixels * (d + n + a) + 3 * cells(c) * e.volume_texel;
+    let written = pixels * e.indirect_texel;
+    let lookup = 6 + 3 * (3 + DOT4) + 2 + 3;
+    let mut per_pixel = TEXEL_NDC + UNPROJECT + 6 + NORMALIZE3 + lookup + DOT3 + 6;
+    if c.settings.dampening {
+        per_pixel += 2 * (lookup + 3 * 2 + DOT3) + 4;
+    }
+    PassCost { label: "lpv.apply", bytes_read: read, bytes_written: written, flops: pixels * per_pixel }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inputs(settings: Settings) -> CostInputs {
+        CostInputs {
+            settings,
+            elements: Elements::CURRENT,
+            rsm_size: 256,
+            rsm_count: 1,
+            width: 320,
+            height: 180,
+            texels: InputTexels { rsm: [4, 8, 8], gbuffer: [4, 8, 8] },
+        }
+    }
+
+    fn find(costs: &[PassCost], label: &str) -> PassCost {
+        *costs.iter().find(|c| c.label == label).unwrap_or_else(|| panic!("{label} missing from {costs:?}"))
+    }
+
+    #[test]
+    fn propagate_grows_linearly_with_iterations() {
+        let at = |iterations| propagate(&inputs(Settings { iterations, ..Settings::default() }));
+        let (c8, c16, c24) = (at(8), at(16), at(24));
+        assert_eq!(c16.bytes() - c8.bytes(), c24.bytes() - c16.bytes(), "{c8:?} {c16:?} {c24:?}");
+        assert_eq!(c16.flops - c8.flops, c24.flops - c16.flops, "{c8:?} {c16:?} {c24:?}");
+        assert!(c16.bytes() > c8.bytes() && c16.flops > c8.flops);
+        // An unoccluded iteration reads the source and the accumulation and writes the
+        // destination and the accumulation: 4 x 3 channels x 16 B per cell.
+        let paper = |iterations| propagate(&inputs(Settings { iterations, ..Settings::preset(crate::Preset::Paper) }));
+        let n3 = 32u64.pow(3);
+        assert_eq!(paper(2).bytes() - paper(1).bytes(), n3 * 4 * 3 * 16);
+    }
+
+    #[test]
+    fn propagation_element_size_scales_the_traffic() {
+        let f32_cost = propagate(&inputs(Settings::preset(crate::Preset::Paper)));
+        let half = Elements { propagation_sh: 8, accumulation_sh: 8, ..Elements::CURRENT };
+        let f16_cost = propagate(&CostInputs { elements: half, ..inputs(Settings::preset(crate::Preset::Paper)) });
+        assert!(f16_cost.bytes() < f32_cost.bytes() && 2 * f16_cost.bytes() > f32_cost.bytes());
+        assert_eq!(f16_cost.flops, f32_cost.flops);
+    }
+
+    #[test]
+    fn apply_grows_with_the_pixel_count() {
+        let small = apply(&inputs(Settings::default()));
+        let big = apply(&CostInputs { width: 640, height: 360, ..inputs(Settings::default()) });
+        let per_pixel_bytes = 4 + 8 + 8 + 16;
+        assert_eq!(big.bytes() - small.bytes(), 3 * 320 * 180 * per_pixel_bytes);
+        assert_eq!(big.flops, 4 * small.flops);
+    }
+
+    #[test]
+    fn disabled_settings_have_no_passes_or_work() {
+        let paper = passes(&inputs(Settings::preset(crate::Preset::Paper)));
+        let labels: Vec<&str> = paper.iter().map(|c| c.label).collect();
+        assert_eq!(labels, ["lpv.downsample", "lpv.inject", "lpv.propagate", "lpv.apply"]);
+        let all = passes(&inputs(Settings::default()));
+        let labels: Vec<&str> = all.iter().map(|c| c.label).collect();
+        assert_eq!(labels, crate::Lpv::PASSES);
+        // No iterations: only the resolve is left.
+        let none = propagate(&inputs(Settings { iterations: 0, ..Settings::default() }));
+        let n3 = 32u64.pow(3);
+        assert_eq!(none.bytes_read, 3 * n3 * 16);
+        assert_eq!(none.bytes_written, 3 * n3 * 8);
+        assert_eq!(none.flops, 0);
+        // No dampening: fewer lookups.
+        let plain = apply(&inputs(Settings { dampening: false, ..Settings::default() }));
+        assert!(plain.flops < find(&all, "lpv.apply").flops);
+        // Every light counts.
+        let two = passes(&CostInputs { rsm_count: 2, ..inputs(Settings::default()) });
+        for label in ["lpv.downsample", "lpv.inject"] {
+            assert_eq!(find(&two, label).bytes(), 2 * find(&all, label).bytes());
+        }
+    }
+}
