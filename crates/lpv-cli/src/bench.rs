@@ -330,7 +330,7 @@ pub(crate) fn report(args: &BenchReportArgs) -> Result<()> {
     if old.contains_key(&frame) || new.contains_key(&frame) {
         keys.push(&frame);
     }
-    let mut md = format!("| pass | old median ms | new median ms | speed-up old/new |\n|---|---:|---:|---:|\n");
+    let mut md = String::from("| pass | old median ms | new median ms | speed-up old/new |\n|---|---:|---:|---:|\n");
     let mut json = serde_json::Map::new();
     let cell = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
     for k in keys {

@@ -1,0 +1,152 @@
+//! `lpv bench` and `lpv bench-report` as tools/bench-compare.sh runs them.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn lpv() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_lpv"));
+    c.env("WGPU_BACKEND", "vulkan");
+    c
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lpv-bench-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn read_json(path: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not JSON: {e}", path.display()))
+}
+
+#[test]
+fn bench_times_every_pass_against_a_positive_roofline() {
+    let dir = temp_dir("run");
+    let json = dir.join("bench.json");
+    let out = lpv()
+        .args(["bench", "cornell", "--frames", "3", "--width", "64", "--height", "36", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "lpv bench failed: {stderr}");
+    // stderr is no terminal here: no bar, one summary line.
+    assert_eq!(stderr.trim_end().lines().count(), 1, "stderr:\n{stderr}");
+    assert!(stderr.contains("frame median"), "stderr: {stderr}");
+
+    let v = read_json(&json);
+    assert_eq!(v["backend"], "vulkan");
+    assert!(v["adapter"].as_str().is_some_and(|a| !a.is_empty()));
+    assert_eq!((v["width"].as_u64(), v["height"].as_u64(), v["frames"].as_u64()), (Some(64), Some(36), Some(3)));
+    assert_eq!(v["settings"]["grid"], 32);
+    let roof = &v["roofline"];
+    for k in ["bandwidth_gb_s", "gflop_s"] {
+        let x = roof[k].as_f64().unwrap_or(f64::NAN);
+        assert!(x.is_finite() && x > 0.0, "roofline {k} = {x}");
+    }
+    assert!(roof["method"].as_str().is_some_and(|m| m.contains("copy")));
+
+    let passes = v["passes"].as_object().expect("passes");
+    let lpv_passes =
+        ["downsample", "inject", "geometry_inject", "geometry_resolve", "propagate", "apply", "direct", "composite"];
+    for key in lpv_passes.iter().chain(&["shadow", "rsm", "gbuffer"]) {
+        let p = passes.get(*key).unwrap_or_else(|| panic!("pass {key} missing from {v}"));
+        assert!(p["label"].as_str().is_some_and(|l| l.ends_with(key)), "{key}: {p}");
+        let (m, p10, p90) = (p["median_ms"].as_f64(), p["p10_ms"].as_f64(), p["p90_ms"].as_f64());
+        let (m, p10, p90) = (m.unwrap_or(-1.0), p10.unwrap_or(-1.0), p90.unwrap_or(-1.0));
+        assert!(m >= 0.0 && p10 >= 0.0 && p10 <= m && m <= p90, "{key}: median {m}, p10 {p10}, p90 {p90}");
+        if let Some(f) = p["fraction"].as_f64() {
+            assert!(f.is_finite() && f > 0.0, "{key}: fraction {f}");
+        }
+    }
+    // The compute passes have a cost and a roofline; the raster passes none.
+    for key in lpv_passes {
+        let p = &passes[key];
+        assert!(p["bytes_read"].as_u64().is_some_and(|b| b > 0), "{key}: {p}");
+        assert!(p["flops"].as_u64().is_some_and(|f| f > 0), "{key}: {p}");
+        assert!(p["roofline_ms"].as_f64().is_some_and(|t| t.is_finite() && t > 0.0), "{key}: {p}");
+    }
+    for key in ["shadow", "rsm", "gbuffer"] {
+        assert!(passes[key]["roofline_ms"].is_null(), "{key}: {}", passes[key]);
+    }
+    assert!(v["frame"]["median_ms"].as_f64().is_some_and(|f| f > 0.0), "frame: {}", v["frame"]);
+    let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
+    assert_eq!(leftovers.len(), 1, "partial files left: {leftovers:?}");
+
+    // The table on stdout: a header, a rule, one row per pass and the frame.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.starts_with("| pass | median ms |"), "stdout:\n{stdout}");
+    assert_eq!(stdout.lines().count(), 2 + passes.len() + 1, "stdout:\n{stdout}");
+    assert!(stdout.contains("| lpv.propagate |") && stdout.contains("| render.gbuffer |"), "stdout:\n{stdout}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_frame_counts_are_one_line_errors() {
+    for frames in ["0", "100001"] {
+        let out = lpv().args(["bench", "--frames", frames]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "--frames {frames}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "--frames {frames}: stderr is not one line:\n{err}");
+        assert!(err.contains(&format!("--frames {frames}")), "{err}");
+        assert!(out.stdout.is_empty(), "--frames {frames} printed a table");
+    }
+}
+
+#[test]
+fn report_divides_old_by_new_medians_over_rounds() {
+    let dir = temp_dir("report");
+    // The old build: `lpv render` timings.json, plain numbers with the frame among the passes.
+    let old: Vec<PathBuf> = [(4.0, 10.0), (6.0, 12.0), (5.0, 100.0)]
+        .iter()
+        .enumerate()
+        .map(|(i, (p, f))| {
+            let path = dir.join(format!("old{i}.json"));
+            let v = serde_json::json!({ "passes": { "propagate": p, "apply": 1.0, "frame": f } });
+            std::fs::write(&path, v.to_string()).unwrap();
+            path
+        })
+        .collect();
+    // The new build: bench JSON, objects with the frame apart.
+    let new: Vec<PathBuf> = [(2.0, 5.0), (2.5, 6.0), (50.0, 4.0)]
+        .iter()
+        .enumerate()
+        .map(|(i, (p, f))| {
+            let path = dir.join(format!("new{i}.json"));
+            let v = serde_json::json!({
+                "passes": {
+                    "propagate": { "label": "lpv.propagate", "median_ms": p },
+                    "direct": { "label": "render.direct", "median_ms": 3.0 },
+                },
+                "frame": { "median_ms": f },
+            });
+            std::fs::write(&path, v.to_string()).unwrap();
+            path
+        })
+        .collect();
+    let json = dir.join("report.json");
+    let out = lpv().arg("bench-report").arg("--json").arg(&json).args(&old).arg("--").args(&new).output().unwrap();
+    assert!(out.status.success(), "bench-report failed: {}", String::from_utf8_lossy(&out.stderr));
+    let v = read_json(&json);
+    let p = &v["passes"];
+    // Medians over rounds: propagate old 5, new 2.5; frame old 12, new 5.
+    assert_eq!(p["propagate"]["old_ms"], 5.0);
+    assert_eq!(p["propagate"]["new_ms"], 2.5);
+    assert_eq!(p["propagate"]["speedup"], 2.0);
+    assert_eq!(p["frame"]["speedup"], 12.0 / 5.0);
+    // A pass only one build has gets no ratio.
+    assert!(p["apply"]["speedup"].is_null() && p["apply"]["old_ms"] == 1.0, "{p}");
+    assert!(p["direct"]["speedup"].is_null() && p["direct"]["new_ms"] == 3.0, "{p}");
+    assert_eq!(v["rounds"]["old"], 3);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("| propagate | 5.000 | 2.500 | 2.00x |"), "stdout:\n{stdout}");
+    assert!(stdout.trim_end().lines().last().is_some_and(|l| l.starts_with("| frame |")), "stdout:\n{stdout}");
+
+    let missing = lpv().args(["bench-report", "nosuch.json", "--"]).arg(&new[0]).output().unwrap();
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert_eq!(missing.status.code(), Some(1), "{err}");
+    assert!(err.trim_end().lines().count() == 1 && err.contains("nosuch.json"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
