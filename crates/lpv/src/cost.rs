@@ -9,7 +9,7 @@
 //! counted). Each pass has one function below whose doc comment says what it counts.
 //!
 //! The element sizes of the technique's own buffers are [`Elements`], in one place: when a pass
-//! changes its storage (e.g. f16 propagation buffers), [`Elements::CURRENT`] changes with it.
+//! changes its storage, [`Elements::of`] changes with it.
 
 use crate::{PropagationScheme, Settings};
 
@@ -34,41 +34,54 @@ impl PassCost {
 /// Bytes of the elements of the technique's buffers and textures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Elements {
-    /// One SH vector (4 coefficients) of one colour channel in the propagation ping-pong
-    /// buffers and the injection buffer: `vec4<f32>` (propagate.wgsl `src`, `dst`).
+    /// One SH vector (4 coefficients) of one colour channel in the injection buffer, which
+    /// `lpv.inject` adds into with atomics and the first and last propagation steps read:
+    /// `vec4<f32>`.
+    pub injection_sh: u64,
+    /// One SH vector of one colour channel in the propagation volumes the steps read and write
+    /// (propagate.wgsl `src`, `dst`, `first_step`): four halves, or `vec4<f32>` without
+    /// [`Settings::half_precision_propagation`].
     pub propagation_sh: u64,
-    /// One SH vector of one colour channel in the accumulation buffer (`accum`): `vec4<f32>`.
+    /// One SH vector of one colour channel of the sum the last step writes (`accum`): `vec4<f32>`.
     pub accumulation_sh: u64,
-    /// One texel of the resolved volume textures ([`crate::VOLUME_FORMAT`]).
+    /// One texel of the resolved volume textures ([`crate::VOLUME_FORMAT`]): R, G, B and, with
+    /// the dampening, the luminance volume.
     pub volume_texel: u64,
     /// One texel of each of the three VPL images (position, normal, flux) of `lpv.downsample`.
     pub vpl_texel: u64,
     /// One texel of the indirect output ([`crate::INDIRECT_FORMAT`]).
     pub indirect_texel: u64,
     /// One blocking value of the geometry volume (6 per source and geometry cell) and one
-    /// albedo-sum value (4 per geometry cell): f32 atomics.
+    /// albedo-sum value (4 per geometry cell): 32-bit atomics.
     pub geometry_value: u64,
     /// One face transmittance (15 per cell) of `lpv.geometry_resolve`: f32.
     pub transmittance: u64,
     /// One face albedo (3 per cell) of `lpv.geometry_resolve`: rgba f32.
     pub face_albedo: u64,
+    /// The six packed straight-through transmittances of one cell that six-direction occluded
+    /// steps read (`faces6`): a `vec4<u32>`.
+    pub packed_faces: u64,
 }
 
 impl Elements {
-    /// The element sizes the passes use today.
-    pub const CURRENT: Elements = Elements {
-        propagation_sh: 16,
-        accumulation_sh: 16,
-        // Rgba16Float
-        volume_texel: 8,
-        // Rgba32Float (downsample::VPL_FORMAT)
-        vpl_texel: 16,
-        // Rgba32Float
-        indirect_texel: 16,
-        geometry_value: 4,
-        transmittance: 4,
-        face_albedo: 16,
-    };
+    /// The element sizes the passes use with `settings`.
+    pub fn of(settings: &Settings) -> Elements {
+        Elements {
+            injection_sh: 16,
+            propagation_sh: if settings.half_precision_propagation { 8 } else { 16 },
+            accumulation_sh: 16,
+            // Rgba16Float
+            volume_texel: 8,
+            // Rgba32Float (downsample::VPL_FORMAT)
+            vpl_texel: 16,
+            // Rgba32Float
+            indirect_texel: 16,
+            geometry_value: 4,
+            transmittance: 4,
+            face_albedo: 16,
+            packed_faces: 16,
+        }
+    }
 }
 
 /// Bytes per texel of the renderer's inputs, as bound ([`crate::RsmInputs`],
@@ -252,60 +265,85 @@ pub fn geometry_resolve(c: &CostInputs) -> PassCost {
     PassCost { label: "lpv.geometry_resolve", bytes_read: read, bytes_written: written, flops }
 }
 
-/// `lpv.propagate`: per iteration, the source volume (3 channels x one SH vector per cell) read
-/// once, the destination written once, the accumulation read and written once; the 15
-/// transmittances per cell read once in the occluded iterations (all but the first when the
-/// geometry volume is on), the 3 face albedos per cell too with multiple bounces. Then the
-/// resolve: the accumulation read once, the three volume textures written once. Arithmetic per
-/// iteration and pair of a cell and a neighbour inside the grid (`6 n^2 (n - 1)` pairs), for
-/// each face it sends through (1, or 5 with [`PropagationScheme::FiveFace`]): three dot
-/// products with the face's basis and three lobe FMAs (3 x 7 + 3 x 4 x 2); the face's basis
-/// (4 multiplies, 3 for its cosine lobe, 4 for 1/pi), plus 5 multiplies with occlusion; with
-/// bounces the same pairs again: three dot products, the blocked fraction (2 + 4 multiplies),
-/// and per pair the reflected flux (6 multiplies) and its lobe (3 channels x 4 FMA); per cell
-/// the 12 accumulation adds.
+/// `lpv.propagate`, as propagate.wgsl evaluates the sum (Horner-style, `y = P1 x`,
+/// `t(j+1) = y + P t(j)`, sum `x + t(I)`): the first step reads the injected volume `x`
+/// (3 channels x one SH vector per cell) and writes `y`; every later step reads its source
+/// and `y` and writes its result, except the last, which instead reads `x` and writes the f32
+/// sum and the volume textures (and the luminance volume with the dampening). Occluded steps
+/// (all but the first with the geometry volume) read each cell's transmittances once: the six
+/// packed ones (six directions; packed once per frame from 3 of the 15 per cell) or all 15
+/// (five faces); with multiple bounces also the 3 face albedos. Arithmetic per step and pair of
+/// a cell and a neighbour inside the grid (`6 n^2 (n - 1)` pairs), for each face it sends
+/// through (1, or 5 with [`PropagationScheme::FiveFace`]): three dot products with the face's
+/// basis and three lobe FMAs (3 x 7 + 3 x 4 x 2), plus 4 multiplies with occlusion; with
+/// bounces the same pairs again: three dot products, the blocked fraction (1 + 4), and per pair
+/// the reflected flux (3 multiplies) and its lobe (3 channels x 4 FMA); per cell the 12 adds of
+/// `y` (steps after the first) and of `x` (the last).
 pub fn propagate(c: &CostInputs) -> PassCost {
     let e = &c.elements;
     let s = &c.settings;
     let cells = cells(c);
     let n = s.grid_resolution as u64;
     let pairs = 6 * n * n * (n - 1);
-    let faces = match s.propagation {
-        PropagationScheme::SixDirection => 1,
-        PropagationScheme::FiveFace => 5,
+    let (faces, transmittance_per_cell) = match s.propagation {
+        PropagationScheme::SixDirection => (1, e.packed_faces),
+        PropagationScheme::FiveFace => (5, 15 * e.transmittance),
     };
     let iterations = s.iterations as u64;
     let occluded = if s.geometry_volume { iterations.saturating_sub(1) } else { 0 };
     let bounces = if s.multiple_bounces && s.geometry_volume { occluded } else { 0 };
     let volume = cells * 3;
-    let read = iterations * volume * (e.propagation_sh + e.accumulation_sh)
-        + occluded * cells * 15 * e.transmittance
-        + bounces * cells * 3 * e.face_albedo
-        + volume * e.accumulation_sh;
-    let written = iterations * volume * (e.propagation_sh + e.accumulation_sh) + volume * e.volume_texel;
-    let per_face = 3 * DOT4 + 3 * 4 * 2 + 4 + 3 + 4;
-    let bounce = pairs * (faces * (3 * DOT4 + 2 + 4) + 6 + 3 * 4 * 2);
-    let flops = iterations * (pairs * faces * per_face + cells * 12) + occluded * pairs * faces * 5 + bounces * bounce;
+    let textures = if s.dampening { 4 } else { 3 };
+    let (mut read, mut written) = (0, 0);
+    if iterations > 0 {
+        // First step: x in, y out (unless it is also the last).
+        read += volume * e.injection_sh;
+        if iterations > 1 {
+            written += volume * e.propagation_sh;
+        }
+        // Later steps: source and y in, result out (the last writes the sum instead).
+        read += iterations.saturating_sub(1) * 2 * volume * e.propagation_sh;
+        written += iterations.saturating_sub(2) * volume * e.propagation_sh;
+        if iterations > 1 {
+            read += volume * e.injection_sh;
+        }
+    } else {
+        read += volume * e.injection_sh;
+    }
+    read += occluded * cells * transmittance_per_cell + bounces * cells * 3 * e.face_albedo;
+    if occluded > 0 && s.propagation == PropagationScheme::SixDirection {
+        read += cells * 3 * e.transmittance;
+        written += cells * e.packed_faces;
+    }
+    written += volume * e.accumulation_sh + cells * textures * e.volume_texel;
+    let per_face = 3 * DOT4 + 3 * 4 * 2;
+    let bounce = pairs * (faces * (3 * DOT4 + 1 + 4) + 3 + 3 * 4 * 2);
+    let flops = iterations * pairs * faces * per_face
+        + occluded * pairs * faces * 4
+        + bounces * bounce
+        + iterations.saturating_sub(1) * cells * 12
+        + iterations.min(1) * cells * 12;
     PassCost { label: "lpv.propagate", bytes_read: read, bytes_written: written, flops }
 }
 
 /// `lpv.apply`: every pixel's depth, normal and albedo read once and its radiance written
-/// once; the three volume textures read once. Arithmetic per pixel: its position (texel_ndc,
-/// unprojection), the volume coordinate (3 subtracts, 3 divides), the normal's normalization,
-/// one irradiance lookup (the coordinate again; three cosine lobes and dot products, 3 x 10;
-/// the cell area and its inverse, 2; 3 multiplies), the luminance, the albedo product (6); with
-/// dampening two more lookups with their offset points (3 FMA each) and luminances, and the
-/// factor (4).
+/// once; the three volume textures read once (and the luminance volume with the dampening).
+/// Arithmetic per pixel: its position (texel_ndc, unprojection), the volume coordinate (3
+/// subtracts, 3 divides), the normal's normalization, one irradiance lookup (the coordinate
+/// again; three cosine lobes and dot products, 3 x 10; the clamps, 3), the luminance, the
+/// albedo product (6); with dampening two luminance lookups with their offset points (3 FMA
+/// each; one lobe and dot, 10) and the factor (4).
 pub fn apply(c: &CostInputs) -> PassCost {
     let e = &c.elements;
     let pixels = c.width as u64 * c.height as u64;
     let [d, n, a] = c.texels.gbuffer;
-    let read = pixels * (d + n + a) + 3 * cells(c) * e.volume_texel;
+    let textures = if c.settings.dampening { 4 } else { 3 };
+    let read = pixels * (d + n + a) + textures * cells(c) * e.volume_texel;
     let written = pixels * e.indirect_texel;
-    let lookup = 6 + 3 * (3 + DOT4) + 2 + 3;
+    let lookup = 6 + 3 * (3 + DOT4) + 3;
     let mut per_pixel = TEXEL_NDC + UNPROJECT + 6 + NORMALIZE3 + lookup + DOT3 + 6;
     if c.settings.dampening {
-        per_pixel += 2 * (lookup + 3 * 2 + DOT3) + 4;
+        per_pixel += 2 * (6 + 3 * 2 + 3 + DOT4) + 4;
     }
     PassCost { label: "lpv.apply", bytes_read: read, bytes_written: written, flops: pixels * per_pixel }
 }
@@ -316,8 +354,8 @@ mod tests {
 
     fn inputs(settings: Settings) -> CostInputs {
         CostInputs {
+            elements: Elements::of(&settings),
             settings,
-            elements: Elements::CURRENT,
             rsm_size: 256,
             rsm_count: 1,
             width: 320,
@@ -337,18 +375,18 @@ mod tests {
         assert_eq!(c16.bytes() - c8.bytes(), c24.bytes() - c16.bytes(), "{c8:?} {c16:?} {c24:?}");
         assert_eq!(c16.flops - c8.flops, c24.flops - c16.flops, "{c8:?} {c16:?} {c24:?}");
         assert!(c16.bytes() > c8.bytes() && c16.flops > c8.flops);
-        // An unoccluded iteration reads the source and the accumulation and writes the
-        // destination and the accumulation: 4 x 3 channels x 16 B per cell.
+        // An unoccluded middle step reads its source and the first step's result and writes its
+        // own: 3 x 3 channels x 8 B (half precision) per cell.
         let paper = |iterations| propagate(&inputs(Settings { iterations, ..Settings::preset(crate::Preset::Paper) }));
         let n3 = 32u64.pow(3);
-        assert_eq!(paper(2).bytes() - paper(1).bytes(), n3 * 4 * 3 * 16);
+        assert_eq!(paper(3).bytes() - paper(2).bytes(), n3 * 3 * 3 * 8);
     }
 
     #[test]
     fn propagation_element_size_scales_the_traffic() {
-        let f32_cost = propagate(&inputs(Settings::preset(crate::Preset::Paper)));
-        let half = Elements { propagation_sh: 8, accumulation_sh: 8, ..Elements::CURRENT };
-        let f16_cost = propagate(&CostInputs { elements: half, ..inputs(Settings::preset(crate::Preset::Paper)) });
+        let full = Settings { half_precision_propagation: false, ..Settings::preset(crate::Preset::Paper) };
+        let f32_cost = propagate(&inputs(full));
+        let f16_cost = propagate(&inputs(Settings::preset(crate::Preset::Paper)));
         assert!(f16_cost.bytes() < f32_cost.bytes() && 2 * f16_cost.bytes() > f32_cost.bytes());
         assert_eq!(f16_cost.flops, f32_cost.flops);
     }
@@ -370,11 +408,11 @@ mod tests {
         let all = passes(&inputs(Settings::default()));
         let labels: Vec<&str> = all.iter().map(|c| c.label).collect();
         assert_eq!(labels, crate::Lpv::PASSES);
-        // No iterations: only the resolve is left.
+        // No iterations: only the resolve is left (the sum and four textures with the dampening).
         let none = propagate(&inputs(Settings { iterations: 0, ..Settings::default() }));
         let n3 = 32u64.pow(3);
         assert_eq!(none.bytes_read, 3 * n3 * 16);
-        assert_eq!(none.bytes_written, 3 * n3 * 8);
+        assert_eq!(none.bytes_written, 3 * n3 * 16 + 4 * n3 * 8);
         assert_eq!(none.flops, 0);
         // No dampening: fewer lookups.
         let plain = apply(&inputs(Settings { dampening: false, ..Settings::default() }));

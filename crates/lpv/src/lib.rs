@@ -570,7 +570,7 @@ impl Lpv {
         let out = self.apply.output.size();
         cost::passes(&cost::CostInputs {
             settings: self.settings.clone(),
-            elements: cost::Elements::CURRENT,
+            elements: cost::Elements::of(&self.settings),
             rsm_size: self.downsample.rsm_size,
             rsm_count: bindings.rsms.len() as u32,
             width: out.width,
