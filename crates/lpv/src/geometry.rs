@@ -6,11 +6,11 @@ use crate::util;
 use crate::GridUniform;
 use glam::Mat4;
 
-/// f32 per geometry cell and source: `|n.w|` blocking in SH bands 0 and 2.
+/// i32 (fixed point) per geometry cell and source: `|n.w|` blocking in SH bands 0 and 2.
 const COEFFICIENTS: u64 = 6;
 /// f32 per light-volume cell in the transmittance buffer: 3 faces x 5 directions.
 pub(crate) const TRANSMITTANCE_PER_CELL: u64 = 15;
-/// Texels per thread along each axis in `lpv.geometry_inject` (`BLOCK` in geometry.wgsl).
+/// Surfels per thread along each axis in `lpv.geometry_inject` (`BLOCK` in geometry.wgsl).
 const INJECT_BLOCK: u32 = 4;
 /// f32 per light-volume cell in the face-albedo buffer: 3 faces x rgb(a).
 pub(crate) const FACE_ALBEDO_PER_CELL: u64 = 12;
@@ -23,8 +23,12 @@ pub(crate) struct GeometryInjectUniforms {
     pub source_offset: u32,
     pub albedo_mode: u32,
     pub albedo_offset: u32,
-    pub _pad0: u32,
+    pub downsample: u32,
     pub albedo_scale: [f32; 4],
+    pub units_per_cell_area: f32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+    pub _pad3: u32,
 }
 
 #[repr(C)]
@@ -33,7 +37,7 @@ pub(crate) struct GeometryResolveUniforms {
     pub grid: GridUniform,
     pub source_count: u32,
     pub albedo_offset: u32,
-    pub _pad1: u32,
+    pub cell_areas_per_unit: f32,
     pub _pad2: u32,
 }
 
@@ -41,7 +45,9 @@ pub(crate) struct GeometryResolveUniforms {
 pub(crate) struct SurfelSource {
     group: wgpu::BindGroup,
     params: wgpu::Buffer,
-    size: (u32, u32),
+    /// Surfels along each axis.
+    surfels: (u32, u32),
+    downsample: u32,
 }
 
 /// A depth buffer and what it tells about albedo, as bound.
@@ -51,6 +57,9 @@ pub(crate) struct SourceInputs<'a> {
     /// The G-buffer's albedo, or an RSM's flux (albedo times the light's irradiance).
     pub albedo: &'a wgpu::TextureView,
     pub size: (u32, u32),
+    /// Texels per surfel along each axis: the surfel of each `downsample^2` block is its centre
+    /// texel with the block's footprint (`reference::geometry::surfel_block`).
+    pub downsample: u32,
 }
 
 /// How a source's albedo texels become albedo, per frame.
@@ -69,6 +78,8 @@ pub(crate) struct GeometryBinding {
     volume: wgpu::Buffer,
     resolve_group: wgpu::BindGroup,
     resolve_params: wgpu::Buffer,
+    /// The fixed-point unit in cell cross-sections (`reference::geometry::fixed_point_unit`).
+    unit: f64,
 }
 
 impl GeometryBinding {
@@ -78,6 +89,11 @@ impl GeometryBinding {
 
     pub fn volume(&self) -> &wgpu::Buffer {
         &self.volume
+    }
+
+    /// What one unit of [`GeometryBinding::volume`] is, in cell cross-sections: `2^-k`.
+    pub fn unit(&self) -> f64 {
+        self.unit
     }
 }
 
@@ -113,7 +129,7 @@ impl Geometry {
         Self { inject, resolve, inject_layout, resolve_layout, resolution }
     }
 
-    /// f32 of the blocking of `sources` depth buffers, where the albedo volume starts.
+    /// i32 of the blocking of `sources` depth buffers, where the albedo volume starts.
     fn albedo_offset(resolution: u32, sources: usize) -> u64 {
         COEFFICIENTS * (resolution as u64 + 1).pow(3) * sources as u64
     }
@@ -138,7 +154,7 @@ impl Geometry {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let sources = sources
+        let sources: Vec<SurfelSource> = sources
             .iter()
             .enumerate()
             .map(|(i, src)| {
@@ -159,7 +175,8 @@ impl Geometry {
                         (7, wgpu::BindingResource::TextureView(src.albedo)),
                     ],
                 );
-                SurfelSource { group, params, size: src.size }
+                let surfels = crate::reference::geometry::surfel_grid(src.size, src.downsample);
+                SurfelSource { group, params, surfels, downsample: src.downsample }
             })
             .collect();
         let resolve_params = util::uniform_buffer(
@@ -178,7 +195,9 @@ impl Geometry {
                 (10, face_albedo.as_entire_binding()),
             ],
         );
-        GeometryBinding { sources, volume, resolve_group, resolve_params }
+        let counts: Vec<u64> = sources.iter().map(|s| s.surfels.0 as u64 * s.surfels.1 as u64).collect();
+        let unit = crate::reference::geometry::fixed_point_unit(&counts);
+        GeometryBinding { sources, volume, resolve_group, resolve_params, unit }
     }
 
     /// `world_from_clip` and albedo of each source, in the order they were bound.
@@ -203,8 +222,12 @@ impl Geometry {
                 source_offset: i as u32 * per_source,
                 albedo_mode,
                 albedo_offset,
-                _pad0: 0,
+                downsample: src.downsample,
                 albedo_scale,
+                units_per_cell_area: (1.0 / binding.unit) as f32,
+                _pad1: 0,
+                _pad2: 0,
+                _pad3: 0,
             };
             queue.write_buffer(&src.params, 0, bytemuck::bytes_of(&u));
         }
@@ -212,7 +235,7 @@ impl Geometry {
             grid,
             source_count: binding.sources.len() as u32,
             albedo_offset,
-            _pad1: 0,
+            cell_areas_per_unit: binding.unit as f32,
             _pad2: 0,
         };
         queue.write_buffer(&binding.resolve_params, 0, bytemuck::bytes_of(&u));
@@ -226,9 +249,10 @@ impl Geometry {
         pass.set_pipeline(&self.inject);
         for src in &binding.sources {
             pass.set_bind_group(0, &src.group, &[]);
-            // One thread per BLOCK x BLOCK texels (geometry.wgsl), 8 x 8 threads per group.
-            let texels = 8 * INJECT_BLOCK;
-            pass.dispatch_workgroups(util::workgroups(src.size.0, texels), util::workgroups(src.size.1, texels), 1);
+            // One thread per BLOCK x BLOCK surfels (geometry.wgsl), 8 x 8 threads per group.
+            let per_group = 8 * INJECT_BLOCK;
+            let (x, y) = src.surfels;
+            pass.dispatch_workgroups(util::workgroups(x, per_group), util::workgroups(y, per_group), 1);
         }
     }
 
@@ -261,8 +285,12 @@ mod tests {
                 ("source_offset", offset_of!(GeometryInjectUniforms, source_offset)),
                 ("albedo_mode", offset_of!(GeometryInjectUniforms, albedo_mode)),
                 ("albedo_offset", offset_of!(GeometryInjectUniforms, albedo_offset)),
-                ("_pad0", offset_of!(GeometryInjectUniforms, _pad0)),
+                ("downsample", offset_of!(GeometryInjectUniforms, downsample)),
                 ("albedo_scale", offset_of!(GeometryInjectUniforms, albedo_scale)),
+                ("units_per_cell_area", offset_of!(GeometryInjectUniforms, units_per_cell_area)),
+                ("_pad1", offset_of!(GeometryInjectUniforms, _pad1)),
+                ("_pad2", offset_of!(GeometryInjectUniforms, _pad2)),
+                ("_pad3", offset_of!(GeometryInjectUniforms, _pad3)),
             ],
         );
         util::assert_wgsl_layout(
@@ -273,10 +301,16 @@ mod tests {
                 ("grid", offset_of!(GeometryResolveUniforms, grid)),
                 ("source_count", offset_of!(GeometryResolveUniforms, source_count)),
                 ("albedo_offset", offset_of!(GeometryResolveUniforms, albedo_offset)),
-                ("_pad1", offset_of!(GeometryResolveUniforms, _pad1)),
+                ("cell_areas_per_unit", offset_of!(GeometryResolveUniforms, cell_areas_per_unit)),
                 ("_pad2", offset_of!(GeometryResolveUniforms, _pad2)),
             ],
         );
+    }
+
+    #[test]
+    fn saturating_weight_matches_reference() {
+        let want = crate::reference::geometry::SATURATING_WEIGHT;
+        assert!(source().contains(&format!("const SATURATING_WEIGHT: f32 = {want:?};")), "{want:?}");
     }
 
     #[test]

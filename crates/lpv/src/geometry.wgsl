@@ -4,9 +4,12 @@
 // face_transmittance).
 //
 // The geometry volume has (n + 1)^3 cells centred on the light volume's cell corners; per
-// source (each RSM, then the G-buffer) and cell, 6 f32: |n.w| blocking in SH bands 0 and 2.
+// source (each RSM, then the G-buffer) and cell, 6 i32: |n.w| blocking in SH bands 0 and 2.
 // After the sources, in the same buffer, one albedo volume for all of them: per cell
-// (sum albedo A, sum A) in cell areas.
+// (sum albedo A, sum A). Fixed point, in units of 2^-k of a cell's cross-section (k from the
+// largest source's surfel count so that no sum can overflow: reference::geometry::
+// fixed_point_unit, docs/technique.md), so one atomicAdd per coefficient and the same sums
+// in any order: the volume is the same bits every run.
 
 const SQRT_3: f32 = 1.7320508075688772;
 
@@ -19,44 +22,46 @@ struct GeometryInjectParams {
     // 0: no albedo; 1: albedo = texel * albedo_scale; 2: the same where the texel is not black
     // (an RSM's flux, which is zero where the light does not reach and says nothing there).
     albedo_mode: u32,
-    // First f32 of the albedo volume: source count * (n + 1)^3 * 6.
+    // First i32 of the albedo volume: source count * (n + 1)^3 * 6.
     albedo_offset: u32,
-    _pad0: u32,
+    // Texels per surfel along each axis (1: every texel; the camera's G-buffer: coarser).
+    downsample: u32,
     albedo_scale: vec4<f32>,
+    // Fixed-point units per cell cross-section, 2^k.
+    units_per_cell_area: f32,
+    _pad1: u32,
+    _pad2: u32,
+    _pad3: u32,
 }
 
 struct GeometryResolveParams {
     grid: Grid,
     source_count: u32,
     albedo_offset: u32,
-    _pad1: u32,
+    // Cell cross-sections per fixed-point unit, 2^-k.
+    cell_areas_per_unit: f32,
     _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> inject_params: GeometryInjectParams;
 @group(0) @binding(1) var depth: texture_depth_2d;
 @group(0) @binding(2) var normal: texture_2d<f32>;
-@group(0) @binding(3) var<storage, read_write> geometry: array<atomic<u32>>;
+@group(0) @binding(3) var<storage, read_write> geometry: array<atomic<i32>>;
 @group(0) @binding(7) var albedo_texels: texture_2d<f32>;
 
 @group(0) @binding(4) var<uniform> resolve_params: GeometryResolveParams;
-@group(0) @binding(5) var<storage, read> blocking: array<f32>;
+@group(0) @binding(5) var<storage, read> blocking: array<i32>;
 // [cell][axis][5]: transmittance of the face on the cell's minus side along axis.
 @group(0) @binding(6) var<storage, read_write> transmittance: array<f32>;
 // [cell][axis]: albedo (rgb) of the surfaces on the face on the cell's minus side along axis.
 @group(0) @binding(10) var<storage, read_write> face_albedo: array<vec4<f32>>;
 
-fn atomic_add_f32(i: u32, v: f32) {
-    if v == 0.0 {
-        return;
-    }
-    var old = atomicLoad(&geometry[i]);
-    loop {
-        let r = atomicCompareExchangeWeak(&geometry[i], old, bitcast<u32>(bitcast<f32>(old) + v));
-        if r.exchanged {
-            break;
-        }
-        old = r.old_value;
+// Rounded to the nearest unit; the conversion saturates, though the range leaves room for the
+// largest sum a cell can collect (docs/technique.md).
+fn add_fixed(i: u32, v: f32) {
+    let q = i32(round(v * inject_params.units_per_cell_area));
+    if q != 0 {
+        atomicAdd(&geometry[i], q);
     }
 }
 
@@ -68,21 +73,31 @@ fn geometry_index(k: vec3<u32>, res: u32) -> u32 {
     return k.x + res * (k.y + res * k.z);
 }
 
-// Texels per thread along each axis: neighbouring texels mostly fall into the same geometry
-// cell, so a thread sums its block's surfels per cell and adds each run with one set of
-// atomics (the same sums; far fewer contended compare-exchange loops).
+// Surfels per thread along each axis: neighbouring surfels mostly fall into the same geometry
+// cell, so a thread sums its block's surfels per cell in f32 and adds each run with one set of
+// atomics (far fewer contended atomics, and one rounding per run).
 const BLOCK: u32 = 4u;
 
-// One texel's surfel: its geometry cell (x < 0: none), blocking (Sh6 times area / h^2) and
-// albedo sums (albedo A / h^2, A / h^2; zero where unknown).
+// One surfel: its geometry cell (x < 0: none), blocking (Sh6 times w = area / h^2, at most
+// SATURATING_WEIGHT) and albedo sums (albedo w, w; zero where unknown).
 struct SurfelSums {
     cell: vec3<i32>,
     b: Sh6,
     albedo: vec4<f32>,
 }
 
-fn surfel_sums(xy: vec2<u32>, size: vec2<u32>) -> SurfelSums {
+// reference::geometry::SATURATING_WEIGHT: from this weight on one cell makes every face around
+// it opaque (64/3 = 4 / (3/16), the least blocking of |n.w| per unit weight).
+const SATURATING_WEIGHT: f32 = 21.333333333333332;
+
+// Surfel `block` of the depth buffer read `downsample` texels at a time: the texel at the block's
+// centre (rounded down and right) with the block's footprint (reference::geometry::
+// surfel_block, surfel_from_block).
+fn surfel_sums(block: vec2<u32>, size: vec2<u32>) -> SurfelSums {
     let none = SurfelSums(vec3<i32>(-1), Sh6(vec4<f32>(0.0), vec4<f32>(0.0)), vec4<f32>(0.0));
+    let f = inject_params.downsample;
+    let extent = min(vec2<u32>(f), size - block * f);
+    let xy = block * f + extent / 2u;
     let d = textureLoad(depth, xy, 0);
     let raw_n = textureLoad(normal, xy, 0).xyz;
     if !(d < 1.0) || dot(raw_n, raw_n) == 0.0 {
@@ -90,13 +105,13 @@ fn surfel_sums(xy: vec2<u32>, size: vec2<u32>) -> SurfelSums {
     }
     let n = normalize(raw_n);
     let g = inject_params.grid;
-    let fsize = vec2<f32>(size);
+    let step = 2.0 * vec2<f32>(extent) / vec2<f32>(size);
     let ndc = texel_ndc(xy, size, d);
     let p = unproject(ndc);
-    let px = unproject(ndc + vec3<f32>(2.0 / fsize.x, 0.0, 0.0));
-    let py = unproject(ndc + vec3<f32>(0.0, 2.0 / fsize.y, 0.0));
+    let px = unproject(ndc + vec3<f32>(step.x, 0.0, 0.0));
+    let py = unproject(ndc + vec3<f32>(0.0, step.y, 0.0));
     let ray = normalize(unproject(vec3<f32>(ndc.xy, 0.5)) - unproject(vec3<f32>(ndc.xy, 0.0)));
-    // The texel's footprint on the surface, capped at one texel by one cell diagonal.
+    // The block's footprint on the surface, capped at one surfel by one cell diagonal.
     let cross_section = abs(dot(cross(px - p, py - p), ray));
     let cap = sqrt(cross_section) * SQRT_3 * g.cell_size;
     let cosine = abs(dot(n, ray));
@@ -107,13 +122,15 @@ fn surfel_sums(xy: vec2<u32>, size: vec2<u32>) -> SurfelSums {
     if any(k < vec3<i32>(0)) || any(k >= vec3<i32>(res)) {
         return none;
     }
-    let weight = area / (g.cell_size * g.cell_size);
+    let weight = min(area / (g.cell_size * g.cell_size), SATURATING_WEIGHT);
     let b = sh6_project_abs_cosine(n);
     var albedo = vec4<f32>(0.0);
     let texel = textureLoad(albedo_texels, xy, 0).rgb;
     let mode = inject_params.albedo_mode;
     if mode == 1u || (mode == 2u && max(texel.x, max(texel.y, texel.z)) > 0.0) {
-        albedo = vec4<f32>(texel * inject_params.albedo_scale.rgb * weight, weight);
+        // An albedo is at most 1, which bounds the sums like the blocking's (sqrt(pi) >= 1).
+        let rho = clamp(texel * inject_params.albedo_scale.rgb, vec3<f32>(0.0), vec3<f32>(1.0));
+        albedo = vec4<f32>(rho * weight, weight);
     }
     return SurfelSums(k, Sh6(b.a * weight, b.b * weight), albedo);
 }
@@ -125,34 +142,36 @@ fn flush(s: SurfelSums) {
     let res = inject_params.grid.resolution + 1u;
     let cell = geometry_index(vec3<u32>(s.cell), res);
     let base = (inject_params.source_offset + cell) * 6u;
-    atomic_add_f32(base, s.b.a.x);
-    atomic_add_f32(base + 1u, s.b.a.y);
-    atomic_add_f32(base + 2u, s.b.a.z);
-    atomic_add_f32(base + 3u, s.b.a.w);
-    atomic_add_f32(base + 4u, s.b.b.x);
-    atomic_add_f32(base + 5u, s.b.b.y);
+    add_fixed(base, s.b.a.x);
+    add_fixed(base + 1u, s.b.a.y);
+    add_fixed(base + 2u, s.b.a.z);
+    add_fixed(base + 3u, s.b.a.w);
+    add_fixed(base + 4u, s.b.b.x);
+    add_fixed(base + 5u, s.b.b.y);
     let o = inject_params.albedo_offset + cell * 4u;
-    atomic_add_f32(o, s.albedo.x);
-    atomic_add_f32(o + 1u, s.albedo.y);
-    atomic_add_f32(o + 2u, s.albedo.z);
-    atomic_add_f32(o + 3u, s.albedo.w);
+    add_fixed(o, s.albedo.x);
+    add_fixed(o + 1u, s.albedo.y);
+    add_fixed(o + 2u, s.albedo.z);
+    add_fixed(o + 3u, s.albedo.w);
 }
 
 @compute @workgroup_size(8, 8, 1)
 fn inject(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = textureDimensions(depth);
+    let f = inject_params.downsample;
+    let surfels = (size + vec2<u32>(f - 1u)) / f;
     let origin = id.xy * BLOCK;
-    if any(origin >= size) {
+    if any(origin >= surfels) {
         return;
     }
     var run = SurfelSums(vec3<i32>(-1), Sh6(vec4<f32>(0.0), vec4<f32>(0.0)), vec4<f32>(0.0));
     for (var dy = 0u; dy < BLOCK; dy++) {
         for (var dx = 0u; dx < BLOCK; dx++) {
-            let xy = origin + vec2<u32>(dx, dy);
-            if any(xy >= size) {
+            let b = origin + vec2<u32>(dx, dy);
+            if any(b >= surfels) {
                 continue;
             }
-            let s = surfel_sums(xy, size);
+            let s = surfel_sums(b, size);
             if s.cell.x < 0 {
                 continue;
             }
@@ -173,15 +192,21 @@ fn unit(axis: u32) -> vec3<f32> {
     return vec3<f32>(vec3<u32>(axis % 3u) == vec3<u32>(0u, 1u, 2u));
 }
 
+fn fixed_sh6(o: u32) -> Sh6 {
+    let u = resolve_params.cell_areas_per_unit;
+    let a = vec4<f32>(vec4<i32>(blocking[o], blocking[o + 1u], blocking[o + 2u], blocking[o + 3u])) * u;
+    return Sh6(a, vec4<f32>(f32(blocking[o + 4u]) * u, f32(blocking[o + 5u]) * u, 0.0, 0.0));
+}
+
 fn blocking_eval(cell: u32, w: Sh6) -> f32 {
-    let o = cell * 6u;
-    return dot(vec4<f32>(blocking[o], blocking[o + 1u], blocking[o + 2u], blocking[o + 3u]), w.a)
-        + blocking[o + 4u] * w.b.x + blocking[o + 5u] * w.b.y;
+    let c = fixed_sh6(cell * 6u);
+    return dot(c.a, w.a) + c.b.x * w.b.x + c.b.y * w.b.y;
 }
 
 fn albedo_at(cell: u32) -> vec4<f32> {
     let o = resolve_params.albedo_offset + cell * 4u;
-    return vec4<f32>(blocking[o], blocking[o + 1u], blocking[o + 2u], blocking[o + 3u]);
+    let v = vec4<i32>(blocking[o], blocking[o + 1u], blocking[o + 2u], blocking[o + 3u]);
+    return vec4<f32>(v) * resolve_params.cell_areas_per_unit;
 }
 
 @compute @workgroup_size(4, 4, 4)

@@ -80,6 +80,12 @@ pub struct Settings {
     /// step on. On (default): a fifth of the light through walls, two more passes and a
     /// geometry volume of `(n + 1)^3` cells per source; off: the 2009 paper.
     pub geometry_volume: bool,
+    /// Camera texels per geometry-volume surfel along each axis (1 to 16): the G-buffer is read
+    /// as one surfel per `n x n` block (its centre texel with the block's footprint); the RSMs
+    /// keep one surfel per texel. Higher: `lpv.geometry_inject` reads `n^2` times fewer
+    /// texels, the camera's blocking is sampled more coarsely. Default 2 (measured: a quarter
+    /// of the camera surfels, renders within 0.1 % of every texel, docs/results.md).
+    pub geometry_camera_downsample: u32,
     /// The directional-derivative dampening of the lookup (N.6.3): where the volume's light
     /// grows behind a surface, the part that its gradient says came through the surface is
     /// removed. On (default): halves the leak the geometry volume leaves (docs/results.md), two
@@ -109,6 +115,7 @@ impl Settings {
             light_shift_cells: 0.0,
             propagation: PropagationScheme::SixDirection,
             geometry_volume: false,
+            geometry_camera_downsample: 2,
             dampening: false,
             multiple_bounces: false,
         };
@@ -143,6 +150,8 @@ pub enum LpvError {
     NormalShift(f32),
     #[error("multiple bounces need the geometry volume (it is what reflects the light)")]
     BouncesNeedGeometry,
+    #[error("geometry camera downsample {0} is out of range (1 to 16)")]
+    CameraDownsample(u32),
 }
 
 /// What changes from frame to frame.
@@ -169,11 +178,18 @@ impl LpvBindings {
         self.geometry.as_ref().map_or(0, |g| g.gpu_bytes())
     }
 
-    /// The geometry volume, `[source][cell][6]` f32 (sources: the RSMs, then the G-buffer;
-    /// `(n + 1)^3` cells each) followed by the albedo volume, `[cell][4]` f32
-    /// (`sum albedo A, sum A` over all sources), when [`Settings::geometry_volume`] is on.
+    /// The geometry volume, `[source][cell][6]` i32 (sources: the RSMs, then the G-buffer;
+    /// `(n + 1)^3` cells each) followed by the albedo volume, `[cell][4]` i32
+    /// (`sum albedo A, sum A` over all sources), when [`Settings::geometry_volume`] is on. Fixed
+    /// point in units of [`LpvBindings::geometry_volume_unit`] cell cross-sections.
     pub fn geometry_volume(&self) -> Option<&wgpu::Buffer> {
         self.geometry.as_ref().map(|g| g.volume())
+    }
+
+    /// One unit of [`LpvBindings::geometry_volume`] in cell cross-sections, `2^-k`, the finest
+    /// at which no cell can overflow (`reference::geometry::fixed_point_unit`).
+    pub fn geometry_volume_unit(&self) -> Option<f64> {
+        self.geometry.as_ref().map(|g| g.unit())
     }
 }
 
@@ -227,6 +243,9 @@ impl Lpv {
         }
         if settings.multiple_bounces && !settings.geometry_volume {
             return Err(LpvError::BouncesNeedGeometry);
+        }
+        if !(1..=16).contains(&settings.geometry_camera_downsample) {
+            return Err(LpvError::CameraDownsample(settings.geometry_camera_downsample));
         }
         for shift in [settings.normal_shift_cells, settings.light_shift_cells] {
             if !shift.is_finite() {
@@ -315,12 +334,19 @@ impl Lpv {
             let out = self.apply.output.size();
             let sources: Vec<_> = rsms
                 .iter()
-                .map(|r| geometry::SourceInputs { depth: r.depth, normal: r.normal, albedo: r.flux, size: (rsm, rsm) })
+                .map(|r| geometry::SourceInputs {
+                    depth: r.depth,
+                    normal: r.normal,
+                    albedo: r.flux,
+                    size: (rsm, rsm),
+                    downsample: 1,
+                })
                 .chain(std::iter::once(geometry::SourceInputs {
                     depth: gbuffer.depth,
                     normal: gbuffer.normal,
                     albedo: gbuffer.albedo,
                     size: (out.width, out.height),
+                    downsample: self.settings.geometry_camera_downsample,
                 }))
                 .collect();
             self.geometry.bind(device, &sources, &self.transmittance, &self.face_albedo)

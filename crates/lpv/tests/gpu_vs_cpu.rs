@@ -550,8 +550,9 @@ fn settings_out_of_range_are_errors() {
 }
 
 /// Random surfels in two depth buffers (an orthographic RSM and a perspective G-buffer), each
-/// with `(depth, normal)` per texel; texels whose surfel lies within 1e-3 cells of a geometry
-/// cell boundary are left empty (f32 and f64 could disagree about the cell).
+/// with `(depth, normal)` per texel, read `downsample` texels at a time (the surfel of a block is
+/// its centre texel's); blocks whose surfel lies within 1e-3 cells of a geometry cell boundary
+/// are left empty (f32 and f64 could disagree about the cell).
 struct SurfelImage {
     size: (u32, u32),
     world_from_clip: Mat4,
@@ -567,6 +568,7 @@ fn surfel_image(
     rng: &mut Rand,
     grid: &GridPlacement,
     size: (u32, u32),
+    downsample: u32,
     clip_from_world: DMat4,
     irradiance: Option<DVec3>,
 ) -> SurfelImage {
@@ -575,7 +577,9 @@ fn surfel_image(
     let count = (size.0 * size.1) as usize;
     let (mut depth, mut normal, mut surfels) = (vec![1.0f32; count], vec![0.0f32; 4 * count], Vec::new());
     let mut albedo = vec![0.0f32; 4 * count];
+    let mut known_albedo = vec![None; count];
     let (lo, hi) = (grid.origin.as_dvec3() - 0.3, grid.max().as_dvec3() + 0.3);
+    // Every texel drawn (the ones off a block's centre must be ignored), then one surfel per block.
     for y in 0..size.1 {
         for x in 0..size.0 {
             let i = (y * size.0 + x) as usize;
@@ -598,7 +602,6 @@ fn surfel_image(
             }
             let p = a + dir * rng.random_range(tmin..tmax);
             let c = clip_from_world * p.extend(1.0);
-            let d = (c.z / c.w) as f32;
             let n = random_unit(rng).as_vec3();
             let rho = Vec3::new(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
             let (texel, known) = match irradiance {
@@ -609,70 +612,85 @@ fn surfel_image(
                     (t, Some(t.as_dvec3() / e))
                 }
             };
-            let s = reference::geometry::surfel_from_texel(
-                &m64,
-                (x, y),
-                size,
-                d as f64,
-                n.as_dvec3(),
-                known,
-                grid.cell_size as f64,
-            )
-            .expect("drawn");
-            let g = grid.grid_from_world(s.position) + DVec3::splat(0.5);
-            if (g - g.round()).abs().min_element() < 1e-3 {
-                continue;
-            }
-            depth[i] = d;
+            depth[i] = (c.z / c.w) as f32;
             normal[4 * i..4 * i + 3].copy_from_slice(&n.to_array());
             albedo[4 * i..4 * i + 3].copy_from_slice(&texel.to_array());
+            known_albedo[i] = known;
+        }
+    }
+    let blocks = reference::geometry::surfel_grid(size, downsample);
+    for by in 0..blocks.1 {
+        for bx in 0..blocks.0 {
+            let (xy, extent) = reference::geometry::surfel_block((bx, by), size, downsample);
+            let i = (xy.1 * size.0 + xy.0) as usize;
+            let n = DVec3::new(normal[4 * i] as f64, normal[4 * i + 1] as f64, normal[4 * i + 2] as f64);
+            let d = depth[i] as f64;
+            let cell = grid.cell_size as f64;
+            let Some(s) = reference::geometry::surfel_from_block(&m64, xy, extent, size, d, n, known_albedo[i], cell)
+            else {
+                continue;
+            };
+            let g = grid.grid_from_world(s.position) + DVec3::splat(0.5);
+            if (g - g.round()).abs().min_element() < 1e-3 {
+                depth[i] = 1.0;
+                continue;
+            }
             surfels.push(s);
         }
     }
     SurfelImage { size, world_from_clip, depth, normal, albedo, surfels }
 }
 
-#[test]
-fn geometry_volume_and_transmittance_match_cpu() {
+/// A random RSM (one surfel per texel) and camera G-buffer (`downsample` texels per surfel
+/// along each axis), bound to an `Lpv` with the geometry volume on.
+struct GeometryScene {
+    ctx: GpuContext,
+    lpv: Lpv,
+    bindings: lpv::LpvBindings,
+    grid: GridPlacement,
+    /// The RSM's surfels, then the camera's.
+    surfels: [Vec<reference::geometry::Surfel>; 2],
+    _textures: Vec<wgpu::Texture>,
+}
+
+fn geometry_scene(seed: u64, camera: (u32, u32), downsample: u32) -> GeometryScene {
     let ctx = gpu();
-    let mut rng = Rand::seed_from_u64(21);
+    let mut rng = Rand::seed_from_u64(seed);
     let grid = placement();
     let light_dir = DVec3::new(-0.3, -1.0, 0.2).normalize();
     let rsm_clip = DMat4::orthographic_rh(-1.5, 1.5, -1.5, 1.5, 0.1, 6.0)
         * DMat4::look_to_rh(-light_dir * 3.0, light_dir, DVec3::Z);
     let eye = DVec3::new(0.4, 0.6, 3.0);
-    let (w, h) = (40u32, 32u32);
+    let (w, h) = camera;
     let cam_clip = DMat4::perspective_rh(50f64.to_radians(), w as f64 / h as f64, 0.3, 20.0)
         * DMat4::look_at_rh(eye, DVec3::ZERO, DVec3::Y);
     let irradiance = DVec3::new(2.0, 4.0, 5.0);
-    let rsm = surfel_image(&mut rng, &grid, (32, 32), rsm_clip, Some(irradiance));
-    let cam = surfel_image(&mut rng, &grid, (w, h), cam_clip, None);
-    let want = reference::geometry::inject_geometry(&[rsm.surfels.clone(), cam.surfels.clone()], &grid);
+    let rsm = surfel_image(&mut rng, &grid, (32, 32), 1, rsm_clip, Some(irradiance));
+    let cam = surfel_image(&mut rng, &grid, (w, h), downsample, cam_clip, None);
 
     let settings = Settings {
         grid_resolution: grid.resolution,
         iterations: 0,
         injection_resolution: 16,
         geometry_volume: true,
+        geometry_camera_downsample: downsample,
         ..Settings::preset(Preset::Paper)
     };
     let lpv = Lpv::new(&ctx.device, &settings, 32, w, h).expect("valid settings");
     let tex = |img: &SurfelImage| {
         let (w, h) = img.size;
-        (
+        [
             depth_texture(&ctx, w, h, &img.depth),
             float_texture(&ctx, "test.normal", w, h, TextureFormat::Rgba32Float, &img.normal),
             float_texture(&ctx, "test.albedo", w, h, TextureFormat::Rgba32Float, &img.albedo),
-        )
+        ]
     };
-    let (rd, rn, ra) = tex(&rsm);
-    let (cd, cn, ca) = tex(&cam);
-    let v = |t: &wgpu::Texture| t.create_view(&Default::default());
-    let (rdv, rnv, rav, cdv, cnv, cav) = (v(&rd), v(&rn), v(&ra), v(&cd), v(&cn), v(&ca));
+    let textures: Vec<wgpu::Texture> = tex(&rsm).into_iter().chain(tex(&cam)).collect();
+    let v: Vec<wgpu::TextureView> = textures.iter().map(|t| t.create_view(&Default::default())).collect();
     let bindings = lpv.bind(
         &ctx.device,
-        &[RsmInputs { depth: &rdv, normal: &rnv, flux: &rav }],
-        &GBufferInputs { depth: &cdv, normal: &cnv, albedo: &cav },
+        &[RsmInputs { depth: &v[0], normal: &v[1], flux: &v[2] }],
+        &GBufferInputs { depth: &v[3], normal: &v[4], albedo: &v[5] },
     );
     let frames = [RsmFrame {
         world_from_light_clip: rsm.world_from_clip,
@@ -686,20 +704,57 @@ fn geometry_volume_and_transmittance_match_cpu() {
         &FrameParams { placement: grid, rsms: &frames, world_from_clip: cam.world_from_clip },
     )
     .unwrap();
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    lpv.encode_geometry(&mut enc, &bindings, None);
-    ctx.queue.submit([enc.finish()]);
-    ctx.check().expect("no validation errors");
+    GeometryScene { ctx, lpv, bindings, grid, surfels: [rsm.surfels, cam.surfels], _textures: textures }
+}
 
-    let got = f32s(&ctx.read_buffer(bindings.geometry_volume().expect("geometry volume on")).unwrap());
+impl GeometryScene {
+    /// `lpv.geometry_inject` and `lpv.geometry_resolve`, then the geometry volume's raw i32s.
+    fn run(&self) -> Vec<i32> {
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        self.lpv.encode_geometry(&mut enc, &self.bindings, None);
+        self.ctx.queue.submit([enc.finish()]);
+        self.ctx.check().expect("no validation errors");
+        let volume = self.bindings.geometry_volume().expect("geometry volume on");
+        bytemuck::pod_collect_to_vec(&self.ctx.read_buffer(volume).unwrap())
+    }
+}
+
+/// The fixed-point volume against the exact f64 sums. Tolerance: the quantisation, half a unit
+/// per atomic add (one per run of a thread's surfels in one cell, so at most one per surfel),
+/// plus the f32 arithmetic of each surfel's area and SH projection as before fixed point,
+/// 1e-4 relative and 1e-5 of the largest coefficient.
+fn geometry_volume_matches_cpu_with(seed: u64, camera: (u32, u32), downsample: u32) {
+    let scene = geometry_scene(seed, camera, downsample);
+    let (ctx, grid) = (&scene.ctx, scene.grid);
+    let want = reference::geometry::inject_geometry(&scene.surfels, &grid);
+    let got = scene.run();
+    let unit = scene.bindings.geometry_volume_unit().expect("geometry volume on");
+    let counts = scene.surfels.each_ref().map(|s| s.len() as u64);
+    assert_eq!(unit, reference::geometry::fixed_point_unit(&counts));
     let cells = (grid.resolution as usize + 1).pow(3);
+    // Surfels per source and cell: the most atomic adds, each rounded by at most half a unit.
+    let mut adds = vec![vec![0u32; cells]; 2];
+    for (s, surfels) in scene.surfels.iter().enumerate() {
+        for surfel in surfels {
+            let k = reference::geometry::geometry_cell_of(&grid, surfel.position);
+            if let Some(i) = want.index(k) {
+                adds[s][i] += 1;
+            }
+        }
+    }
     // The two sources' blocking, then the albedo volume, (sum albedo A, sum A) per cell.
     assert_eq!(got.len(), 2 * cells * 6 + cells * 4);
     let max_a = want.albedo.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
     for (c, w) in want.albedo.iter().enumerate() {
+        let quantisation = 0.5 * (adds[0][c] + adds[1][c]) as f64 * unit;
         for k in 0..4 {
-            let g = got[2 * cells * 6 + c * 4 + k] as f64;
-            assert!((g - w[k]).abs() <= 1e-4 * w[k].abs() + 1e-5 * max_a, "albedo cell {c} {k}: GPU {g} CPU {}", w[k]);
+            let g = got[2 * cells * 6 + c * 4 + k] as f64 * unit;
+            assert!(
+                (g - w[k]).abs() <= 1e-4 * w[k].abs() + 1e-5 * max_a + quantisation,
+                "albedo cell {c} {k}: GPU {g} CPU {} ({} adds of unit {unit})",
+                w[k],
+                adds[0][c] + adds[1][c]
+            );
         }
     }
     let max = want.sources.iter().flatten().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -708,21 +763,29 @@ fn geometry_volume_and_transmittance_match_cpu() {
     let mut read = want.clone();
     for (s, src) in want.sources.iter().enumerate() {
         for (c, sh) in src.iter().enumerate() {
+            let quantisation = 0.5 * adds[s][c] as f64 * unit;
             for k in 0..6 {
-                let g = got[(s * cells + c) * 6 + k] as f64;
+                let g = got[(s * cells + c) * 6 + k] as f64 * unit;
                 read.sources[s][c][k] = g;
                 assert!(
-                    (g - sh[k]).abs() <= 1e-4 * sh[k].abs() + 1e-5 * max,
-                    "geometry source {s} cell {c} coefficient {k}: GPU {g} CPU {}",
-                    sh[k]
+                    (g - sh[k]).abs() <= 1e-4 * sh[k].abs() + 1e-5 * max + quantisation,
+                    "geometry source {s} cell {c} coefficient {k}: GPU {g} CPU {} ({} adds of unit {unit})",
+                    sh[k],
+                    adds[s][c]
                 );
             }
         }
     }
+    for (c, a) in read.albedo.iter_mut().enumerate() {
+        for (k, v) in a.iter_mut().enumerate() {
+            *v = got[2 * cells * 6 + c * 4 + k] as f64 * unit;
+        }
+    }
 
-    // The resolve, from the volume as read back, so that only its own math differs.
+    // The resolve, from the volume as read back, so that only its own math differs (the
+    // conversion of each i32 to f32 rounds by 2^-24 relative).
     let want_t = reference::geometry::face_transmittance(&read, grid.resolution);
-    let got_t = f32s(&ctx.read_buffer(lpv.transmittance_buffer()).unwrap());
+    let got_t = f32s(&ctx.read_buffer(scene.lpv.transmittance_buffer()).unwrap());
     let mut partial = 0;
     for (c, faces) in want_t.cells.iter().enumerate() {
         for axis in 0..3 {
@@ -735,19 +798,45 @@ fn geometry_volume_and_transmittance_match_cpu() {
     }
     assert!(partial > want_t.cells.len(), "only {partial} partly blocked faces: the test checks too little");
 
-    // Face albedo: area-weighted means of f32 sums.
-    let want_a = reference::geometry::face_albedo(&want, grid.resolution);
-    let got_a = f32s(&ctx.read_buffer(lpv.face_albedo_buffer()).unwrap());
+    // Face albedo: area-weighted means, from the volume as read back.
+    let want_a = reference::geometry::face_albedo(&read, grid.resolution);
+    let got_a = f32s(&ctx.read_buffer(scene.lpv.face_albedo_buffer()).unwrap());
     let mut known = 0;
     for (c, faces) in want_a.cells.iter().enumerate() {
         for (axis, w) in faces.iter().enumerate() {
             let o = (c * 3 + axis) * 4;
             let g = DVec3::new(got_a[o] as f64, got_a[o + 1] as f64, got_a[o + 2] as f64);
-            assert!((g - *w).abs().max_element() < 1e-4, "face albedo cell {c} axis {axis}: GPU {g} CPU {w}");
+            assert!((g - *w).abs().max_element() < 1e-5, "face albedo cell {c} axis {axis}: GPU {g} CPU {w}");
             known += (w.max_element() > 0.0) as usize;
         }
     }
     assert!(known > want_a.cells.len(), "only {known} faces with an albedo: the test checks too little");
+}
+
+#[test]
+fn geometry_volume_and_transmittance_match_cpu() {
+    geometry_volume_matches_cpu_with(21, (40, 32), 1);
+}
+
+/// Blocks of 2 x 2 and 3 x 3 camera texels, cut short at the right and bottom edges of the
+/// buffer (121 x 93: 1 texel; 122 x 94: 2 and 1), each the centre texel (rounded down and right
+/// for even extents) with the block's footprint.
+#[test]
+fn downsampled_camera_geometry_matches_cpu() {
+    geometry_volume_matches_cpu_with(22, (121, 93), 2);
+    geometry_volume_matches_cpu_with(24, (122, 94), 3);
+}
+
+#[test]
+fn geometry_volume_is_the_same_bits_every_run() {
+    let scene = geometry_scene(23, (128, 96), 1);
+    let first = scene.run();
+    assert!(first.iter().filter(|&&v| v != 0).count() > first.len() / 8, "the volume is nearly empty");
+    for run in 1..4 {
+        let again = scene.run();
+        let differ = first.iter().zip(&again).filter(|(a, b)| a != b).count();
+        assert_eq!(differ, 0, "run {run}: {differ} of {} i32 differ from the first run", first.len());
+    }
 }
 
 #[test]

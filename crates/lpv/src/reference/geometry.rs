@@ -26,16 +26,49 @@ fn unproject(world_from_clip: &DMat4, ndc: DVec3) -> DVec3 {
 }
 
 /// The surfel that texel `xy` of a `size` depth buffer stands for, or `None` where nothing was
-/// drawn (depth 1) or the normal is zero.
-///
-/// Its area is the texel's footprint on the surface: the texel's cross-section perpendicular
-/// to its ray, `|(dp/dx x dp/dy) . v|` (exact for any projection, `dp/dx` the world step of one
-/// texel at constant clip depth), over `|n.v|`. At grazing angles the footprint grows without
-/// bound while the surface within one cell does not: a texel's strip of surface is at most
-/// one texel wide and one cell diagonal (`sqrt 3` cells) long, which caps the area.
+/// drawn (depth 1) or the normal is zero: [`surfel_from_block`] of a one-texel block.
 pub fn surfel_from_texel(
     world_from_clip: &DMat4,
     xy: (u32, u32),
+    size: (u32, u32),
+    depth: f64,
+    normal: DVec3,
+    albedo: Option<DVec3>,
+    cell_size: f64,
+) -> Option<Surfel> {
+    surfel_from_block(world_from_clip, xy, (1, 1), size, depth, normal, albedo, cell_size)
+}
+
+/// The surfels of a depth buffer seen `downsample` texels by `downsample` texels at a time:
+/// how many there are along each axis (the last row and column of blocks may be cut short).
+pub fn surfel_grid(size: (u32, u32), downsample: u32) -> (u32, u32) {
+    (size.0.div_ceil(downsample), size.1.div_ceil(downsample))
+}
+
+/// Block `b` of a `size` depth buffer read `downsample` texels at a time: the texel that stands
+/// for it (the one at the block's centre, rounded down and right where the block is even:
+/// `b * downsample + extent / 2`) and the block's extent in texels (`downsample`, less at the
+/// buffer's right and bottom edges).
+pub fn surfel_block(b: (u32, u32), size: (u32, u32), downsample: u32) -> ((u32, u32), (u32, u32)) {
+    let extent = (downsample.min(size.0 - b.0 * downsample), downsample.min(size.1 - b.1 * downsample));
+    ((b.0 * downsample + extent.0 / 2, b.1 * downsample + extent.1 / 2), extent)
+}
+
+/// The surfel that a block of `extent` texels around texel `xy` of a `size` depth buffer
+/// stands for, from that texel's depth, normal and albedo; `None` where nothing was drawn
+/// (depth 1) or the normal is zero.
+///
+/// Its area is the block's footprint on the surface: the block's cross-section perpendicular
+/// to its ray, `|(dp/dx x dp/dy) . v|` (exact for any projection, `dp/dx` the world step of the
+/// block's width at constant clip depth), over `|n.v|`. At grazing angles the footprint grows
+/// without bound while the surface within one cell does not: a surfel's strip of surface is at
+/// most one surfel wide (the square root of its cross-section) and one cell diagonal (`sqrt 3`
+/// cells) long, which caps the area.
+#[allow(clippy::too_many_arguments)]
+pub fn surfel_from_block(
+    world_from_clip: &DMat4,
+    xy: (u32, u32),
+    extent: (u32, u32),
     size: (u32, u32),
     depth: f64,
     normal: DVec3,
@@ -50,8 +83,8 @@ pub fn surfel_from_texel(
     let (w, h) = (size.0 as f64, size.1 as f64);
     let ndc = DVec3::new((xy.0 as f64 + 0.5) / w * 2.0 - 1.0, 1.0 - (xy.1 as f64 + 0.5) / h * 2.0, depth);
     let p = unproject(world_from_clip, ndc);
-    let px = unproject(world_from_clip, ndc + DVec3::new(2.0 / w, 0.0, 0.0));
-    let py = unproject(world_from_clip, ndc + DVec3::new(0.0, 2.0 / h, 0.0));
+    let px = unproject(world_from_clip, ndc + DVec3::new(2.0 * extent.0 as f64 / w, 0.0, 0.0));
+    let py = unproject(world_from_clip, ndc + DVec3::new(0.0, 2.0 * extent.1 as f64 / h, 0.0));
     let ray = (unproject(world_from_clip, DVec3::new(ndc.x, ndc.y, 0.5))
         - unproject(world_from_clip, DVec3::new(ndc.x, ndc.y, 0.0)))
     .normalize();
@@ -60,6 +93,39 @@ pub fn surfel_from_texel(
     let cos = n.dot(ray).abs();
     let area = if cos * cap > cross_section { cross_section / cos } else { cap };
     Some(Surfel { position: p, normal: n, area, albedo })
+}
+
+/// The largest blocking weight (`area / cell_size^2`) one surfel adds to its cell: a cell
+/// holding weight `W` blocks at least `3/16 W` in every direction (the projection of `|n.w|`
+/// is at least 3/16), and a face whose four geometry cells' mean blocking over `|w.axis| <= 1`
+/// reaches 1 is opaque; so from `W = 4 / (3/16) = 64/3` on, one cell alone makes every face
+/// around it opaque in every direction, and more weight changes no transmittance. The clamp
+/// bounds the fixed-point sums ([`fixed_point_unit`]) for surfels larger than a cell.
+pub const SATURATING_WEIGHT: f64 = 64.0 / 3.0;
+
+/// The largest blocking weight one cell can collect from one source of `surfels` surfels
+/// (docs/technique.md, "Fixed point"). Surfels up to a cell wide (`a <= h^2`): their ray tubes
+/// are disjoint and pass through the cell's bounding ball widened by half a surfel diagonal,
+/// radius `r = (sqrt(3) / 2 + 1 / sqrt(2)) h`, so their cross-sections sum to at most
+/// `16 pi r^2` (solid angle at most `4 pi`, distance at most `2 r`); with the cap
+/// `w <= sqrt(3 a) / h` and Cauchy-Schwarz, `sum w <= sqrt(3 N 16 pi r^2) / h`. Larger surfels:
+/// at most four such tubes meet a ball of diameter `sqrt(3) h`, each at [`SATURATING_WEIGHT`].
+pub fn max_cell_weight(surfels: u64) -> f64 {
+    let r = 3f64.sqrt() / 2.0 + std::f64::consts::FRAC_1_SQRT_2;
+    (3.0 * surfels as f64 * 16.0 * std::f64::consts::PI * r * r).sqrt() + 4.0 * SATURATING_WEIGHT
+}
+
+/// The fixed-point unit of the geometry volume, as a fraction of a cell's cross-section, for
+/// sources of `source_surfels` surfels each: the finest power of two `2^-k` at which the largest
+/// sums a cell can hold still fit an i32: per source `sqrt(pi)` (the largest `|n.w|`
+/// coefficient, band 0) times [`max_cell_weight`], and for the albedo volume, which adds all
+/// sources, albedo in `[0, 1]` times the sum of their [`max_cell_weight`].
+pub fn fixed_point_unit(source_surfels: &[u64]) -> f64 {
+    let blocking = source_surfels.iter().map(|&n| max_cell_weight(n)).fold(0.0, f64::max) * std::f64::consts::PI.sqrt();
+    let albedo = source_surfels.iter().map(|&n| max_cell_weight(n)).sum::<f64>();
+    let range = i32::MAX as f64 / blocking.max(albedo);
+    // Past 2^-24 the f32 sums of a thread's surfels round more coarsely than the unit.
+    0.5f64.powi((range.log2().floor() as i32).min(24))
 }
 
 /// The geometry volume: `(n + 1)^3` cells whose centres are the corners of the light volume's
@@ -90,8 +156,10 @@ pub fn geometry_cell_of(grid: &GridPlacement, p: DVec3) -> IVec3 {
     IVec3::new(g.x as i32, g.y as i32, g.z as i32)
 }
 
-/// Every surfel adds `area / cell_size^2 * |n.w|` (bands 0 and 2) to its geometry cell. Within
-/// one source, texels tile the surfaces without overlap, so their blocking adds up.
+/// Every surfel adds `min(area / cell_size^2, SATURATING_WEIGHT) * |n.w|` (bands 0 and 2) to its
+/// geometry cell, and its albedo clamped to `[0, 1]` to the albedo sums. Within one source,
+/// texels tile the surfaces without overlap, so their blocking adds up. Exact sums: the GPU's
+/// fixed-point volume differs by at most half a [`fixed_point_unit`] per surfel.
 pub fn inject_geometry(sources: &[Vec<Surfel>], grid: &GridPlacement) -> GeometryVolume {
     let res = grid.resolution + 1;
     let cells = (res as usize).pow(3);
@@ -105,11 +173,12 @@ pub fn inject_geometry(sources: &[Vec<Surfel>], grid: &GridPlacement) -> Geometr
         for surfel in surfels {
             let Some(i) = gv.index(geometry_cell_of(grid, surfel.position)) else { continue };
             let b = sh::sh6_project_abs_cosine(surfel.normal);
+            let w = (surfel.area * inv_area).min(SATURATING_WEIGHT);
             for (acc, v) in gv.sources[s][i].iter_mut().zip(b) {
-                *acc += v * surfel.area * inv_area;
+                *acc += v * w;
             }
             if let Some(a) = surfel.albedo {
-                let w = surfel.area * inv_area;
+                let a = a.clamp(DVec3::ZERO, DVec3::ONE);
                 let acc = &mut gv.albedo[i];
                 for (c, v) in acc.iter_mut().zip([a.x * w, a.y * w, a.z * w, w]) {
                     *c += v;
