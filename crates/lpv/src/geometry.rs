@@ -154,6 +154,7 @@ impl Geometry {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
+        let sizes: Vec<(u32, u32)> = sources.iter().map(|s| s.size).collect();
         let sources: Vec<SurfelSource> = sources
             .iter()
             .enumerate()
@@ -195,8 +196,8 @@ impl Geometry {
                 (10, face_albedo.as_entire_binding()),
             ],
         );
-        let counts: Vec<u64> = sources.iter().map(|s| s.surfels.0 as u64 * s.surfels.1 as u64).collect();
-        let unit = crate::reference::geometry::fixed_point_unit(&counts);
+        let texels: Vec<u64> = sizes.iter().map(|&(w, h)| w as u64 * h as u64).collect();
+        let unit = crate::reference::geometry::fixed_point_unit(&texels);
         GeometryBinding { sources, volume, resolve_group, resolve_params, unit }
     }
 

@@ -111,9 +111,9 @@ fn surfel_sums(block: vec2<u32>, size: vec2<u32>) -> SurfelSums {
     let px = unproject(ndc + vec3<f32>(step.x, 0.0, 0.0));
     let py = unproject(ndc + vec3<f32>(0.0, step.y, 0.0));
     let ray = normalize(unproject(vec3<f32>(ndc.xy, 0.5)) - unproject(vec3<f32>(ndc.xy, 0.0)));
-    // The block's footprint on the surface, capped at one surfel by one cell diagonal.
+    // The block's footprint on the surface, capped at one texel by one cell diagonal per texel.
     let cross_section = abs(dot(cross(px - p, py - p), ray));
-    let cap = sqrt(cross_section) * SQRT_3 * g.cell_size;
+    let cap = sqrt(cross_section * f32(extent.x * extent.y)) * SQRT_3 * g.cell_size;
     let cosine = abs(dot(n, ray));
     let area = select(cap, cross_section / cosine, cosine * cap > cross_section);
 

@@ -83,8 +83,9 @@ pub struct Settings {
     /// Camera texels per geometry-volume surfel along each axis (1 to 16): the G-buffer is read
     /// as one surfel per `n x n` block (its centre texel with the block's footprint); the RSMs
     /// keep one surfel per texel. Higher: `lpv.geometry_inject` reads `n^2` times fewer
-    /// texels, the camera's blocking is sampled more coarsely. Default 2 (measured: a quarter
-    /// of the camera surfels, renders within 0.1 % of every texel, docs/results.md).
+    /// texels, the camera's blocking is sampled more coarsely. Default 2 (measured,
+    /// docs/technique.md: a quarter of the pass's time, cornell_sun's indirect energy within
+    /// half a point of one surfel per texel; 4 moves it by 2.4 points).
     pub geometry_camera_downsample: u32,
     /// The directional-derivative dampening of the lookup (N.6.3): where the volume's light
     /// grows behind a surface, the part that its gradient says came through the surface is

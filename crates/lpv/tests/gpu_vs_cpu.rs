@@ -650,6 +650,8 @@ struct GeometryScene {
     grid: GridPlacement,
     /// The RSM's surfels, then the camera's.
     surfels: [Vec<reference::geometry::Surfel>; 2],
+    /// The RSM's texels, then the camera's.
+    texels: [u64; 2],
     _textures: Vec<wgpu::Texture>,
 }
 
@@ -704,7 +706,8 @@ fn geometry_scene(seed: u64, camera: (u32, u32), downsample: u32) -> GeometrySce
         &FrameParams { placement: grid, rsms: &frames, world_from_clip: cam.world_from_clip },
     )
     .unwrap();
-    GeometryScene { ctx, lpv, bindings, grid, surfels: [rsm.surfels, cam.surfels], _textures: textures }
+    let texels = [32 * 32, w as u64 * h as u64];
+    GeometryScene { ctx, lpv, bindings, grid, surfels: [rsm.surfels, cam.surfels], texels, _textures: textures }
 }
 
 impl GeometryScene {
@@ -729,8 +732,7 @@ fn geometry_volume_matches_cpu_with(seed: u64, camera: (u32, u32), downsample: u
     let want = reference::geometry::inject_geometry(&scene.surfels, &grid);
     let got = scene.run();
     let unit = scene.bindings.geometry_volume_unit().expect("geometry volume on");
-    let counts = scene.surfels.each_ref().map(|s| s.len() as u64);
-    assert_eq!(unit, reference::geometry::fixed_point_unit(&counts));
+    assert_eq!(unit, reference::geometry::fixed_point_unit(&scene.texels));
     let cells = (grid.resolution as usize + 1).pow(3);
     // Surfels per source and cell: the most atomic adds, each rounded by at most half a unit.
     let mut adds = vec![vec![0u32; cells]; 2];

@@ -59,11 +59,12 @@ pub fn surfel_block(b: (u32, u32), size: (u32, u32), downsample: u32) -> ((u32, 
 /// (depth 1) or the normal is zero.
 ///
 /// Its area is the block's footprint on the surface: the block's cross-section perpendicular
-/// to its ray, `|(dp/dx x dp/dy) . v|` (exact for any projection, `dp/dx` the world step of the
-/// block's width at constant clip depth), over `|n.v|`. At grazing angles the footprint grows
-/// without bound while the surface within one cell does not: a surfel's strip of surface is at
-/// most one surfel wide (the square root of its cross-section) and one cell diagonal (`sqrt 3`
-/// cells) long, which caps the area.
+/// to its ray, `a = |(dp/dx x dp/dy) . v|` (exact for any projection, `dp/dx` the world step of
+/// the block's width at constant clip depth), over `|n.v|`. At grazing angles the footprint
+/// grows without bound while the surface within one cell does not: each of the block's `m`
+/// texels adds a strip at most one texel wide (`sqrt(a / m)`) and one cell diagonal (`sqrt 3`
+/// cells) long, which caps the area at `sqrt(m a) sqrt(3) h`, the sum of what its texels would
+/// add one by one.
 #[allow(clippy::too_many_arguments)]
 pub fn surfel_from_block(
     world_from_clip: &DMat4,
@@ -89,7 +90,8 @@ pub fn surfel_from_block(
         - unproject(world_from_clip, DVec3::new(ndc.x, ndc.y, 0.0)))
     .normalize();
     let cross_section = (px - p).cross(py - p).dot(ray).abs();
-    let cap = cross_section.sqrt() * 3f64.sqrt() * cell_size;
+    let texels = (extent.0 * extent.1) as f64;
+    let cap = (cross_section * texels).sqrt() * 3f64.sqrt() * cell_size;
     let cos = n.dot(ray).abs();
     let area = if cos * cap > cross_section { cross_section / cos } else { cap };
     Some(Surfel { position: p, normal: n, area, albedo })
@@ -103,26 +105,28 @@ pub fn surfel_from_block(
 /// bounds the fixed-point sums ([`fixed_point_unit`]) for surfels larger than a cell.
 pub const SATURATING_WEIGHT: f64 = 64.0 / 3.0;
 
-/// The largest blocking weight one cell can collect from one source of `surfels` surfels
-/// (docs/technique.md, "Fixed point"). Surfels up to a cell wide (`a <= h^2`): their ray tubes
-/// are disjoint and pass through the cell's bounding ball widened by half a surfel diagonal,
-/// radius `r = (sqrt(3) / 2 + 1 / sqrt(2)) h`, so their cross-sections sum to at most
-/// `16 pi r^2` (solid angle at most `4 pi`, distance at most `2 r`); with the cap
-/// `w <= sqrt(3 a) / h` and Cauchy-Schwarz, `sum w <= sqrt(3 N 16 pi r^2) / h`. Larger surfels:
-/// at most four such tubes meet a ball of diameter `sqrt(3) h`, each at [`SATURATING_WEIGHT`].
-pub fn max_cell_weight(surfels: u64) -> f64 {
+/// The largest blocking weight one cell can collect from a source of `texels` texels however
+/// they are grouped into surfels (docs/technique.md, "Fixed point"). Surfels up to a cell wide
+/// (`a <= h^2`): their ray tubes are disjoint and pass through the cell's bounding ball widened
+/// by half a surfel diagonal, radius `r = (sqrt(3) / 2 + 1 / sqrt(2)) h`, so their
+/// cross-sections sum to at most `16 pi r^2` (solid angle at most `4 pi`, distance at most
+/// `2 r`); with the cap `w <= sqrt(3 m a) / h` of an `m`-texel surfel and Cauchy-Schwarz,
+/// `sum w <= sqrt(3 (sum m) 16 pi r^2) / h`, `sum m <= texels`. Larger surfels: at most four
+/// such tubes meet a ball of diameter `sqrt(3) h`, each at [`SATURATING_WEIGHT`].
+pub fn max_cell_weight(texels: u64) -> f64 {
     let r = 3f64.sqrt() / 2.0 + std::f64::consts::FRAC_1_SQRT_2;
-    (3.0 * surfels as f64 * 16.0 * std::f64::consts::PI * r * r).sqrt() + 4.0 * SATURATING_WEIGHT
+    (3.0 * texels as f64 * 16.0 * std::f64::consts::PI * r * r).sqrt() + 4.0 * SATURATING_WEIGHT
 }
 
 /// The fixed-point unit of the geometry volume, as a fraction of a cell's cross-section, for
-/// sources of `source_surfels` surfels each: the finest power of two `2^-k` at which the largest
+/// sources of `source_texels` texels each: the finest power of two `2^-k` at which the largest
 /// sums a cell can hold still fit an i32: per source `sqrt(pi)` (the largest `|n.w|`
 /// coefficient, band 0) times [`max_cell_weight`], and for the albedo volume, which adds all
 /// sources, albedo in `[0, 1]` times the sum of their [`max_cell_weight`].
-pub fn fixed_point_unit(source_surfels: &[u64]) -> f64 {
-    let blocking = source_surfels.iter().map(|&n| max_cell_weight(n)).fold(0.0, f64::max) * std::f64::consts::PI.sqrt();
-    let albedo = source_surfels.iter().map(|&n| max_cell_weight(n)).sum::<f64>();
+pub fn fixed_point_unit(source_texels: &[u64]) -> f64 {
+    let weights = source_texels.iter().map(|&n| max_cell_weight(n));
+    let blocking = weights.clone().fold(0.0, f64::max) * std::f64::consts::PI.sqrt();
+    let albedo = weights.sum::<f64>();
     let range = i32::MAX as f64 / blocking.max(albedo);
     // Past 2^-24 the f32 sums of a thread's surfels round more coarsely than the unit.
     0.5f64.powi((range.log2().floor() as i32).min(24))
@@ -438,6 +442,78 @@ mod tests {
             assert!((s.area - want).abs() < 1e-9, "normal {n}: area {} want {want}", s.area);
         }
         assert!(surfel_from_texel(&world_from_clip, (1, 1), (64, 64), 1.0, DVec3::Y, None, 0.5).is_none());
+    }
+
+    #[test]
+    fn grazing_blocks_are_capped_like_their_texels() {
+        let view = DMat4::look_to_rh(DVec3::new(2.0, 5.0, 2.0), DVec3::NEG_Y, DVec3::Z);
+        let world_from_clip = (DMat4::orthographic_rh(-2.0, 2.0, -2.0, 2.0, 0.1, 10.0) * view).inverse();
+        let texel = surfel_from_texel(&world_from_clip, (10, 20), (64, 64), 0.4, DVec3::X, None, 0.5).unwrap();
+        let block = surfel_from_block(&world_from_clip, (10, 20), (3, 2), (64, 64), 0.4, DVec3::X, None, 0.5).unwrap();
+        assert!((block.area - 6.0 * texel.area).abs() < 1e-12, "block {} texel {}", block.area, texel.area);
+        // Edge blocks are cut short; the centre rounds down and right.
+        assert_eq!(surfel_block((2, 2), (8, 7), 3), ((7, 6), (2, 1)));
+        assert_eq!(surfel_block((1, 0), (8, 7), 2), ((3, 1), (2, 2)));
+        assert_eq!(surfel_grid((8, 7), 3), (3, 3));
+    }
+
+    #[test]
+    fn a_cell_filling_the_view_stays_within_the_fixed_point_range() {
+        // The eye at a cell's corner, every texel's surfel at the far corner's distance seen at
+        // grazing angle (the cap): about the most weight one cell can collect from one source.
+        let h = 0.5;
+        let g = GridPlacement { origin: Vec3::ZERO, cell_size: h as f32, resolution: 4 };
+        let centre = DVec3::splat(2.0 * h);
+        let eye = centre - DVec3::splat(0.499 * h);
+        for (size, downsample) in [(64u32, 1u32), (256, 1), (256, 4)] {
+            let proj = DMat4::perspective_rh(90f64.to_radians(), 1.0, 0.01, 10.0);
+            let clip_from_world = proj * DMat4::look_at_rh(eye, centre, DVec3::Z);
+            let world_from_clip = clip_from_world.inverse();
+            let blocks = surfel_grid((size, size), downsample);
+            let mut weight = 0.0;
+            for by in 0..blocks.1 {
+                for bx in 0..blocks.0 {
+                    let (xy, extent) = surfel_block((bx, by), (size, size), downsample);
+                    let ndc = |z: f64| {
+                        let u = (xy.0 as f64 + 0.5) / size as f64 * 2.0 - 1.0;
+                        unproject(&world_from_clip, DVec3::new(u, 1.0 - (xy.1 as f64 + 0.5) / size as f64 * 2.0, z))
+                    };
+                    let dir = (ndc(0.5) - eye).normalize();
+                    // As far along the ray as the cell reaches (slab exit), just inside.
+                    let (lo, hi) = (centre - 0.5 * h, centre + 0.5 * h);
+                    let t = ((lo - eye) / dir).max((hi - eye) / dir).min_element() * 0.999;
+                    let p = eye + dir * t;
+                    let c = clip_from_world * p.extend(1.0);
+                    let normal = dir.any_orthonormal_vector();
+                    let s = surfel_from_block(&world_from_clip, xy, extent, (size, size), c.z / c.w, normal, None, h)
+                        .unwrap();
+                    if geometry_cell_of(&g, s.position) == IVec3::splat(2) {
+                        weight += (s.area / (h * h)).min(SATURATING_WEIGHT);
+                    }
+                }
+            }
+            let bound = max_cell_weight(size as u64 * size as u64);
+            // The bound is loose by about ten (every ray at the cell's far side, all at grazing).
+            assert!(
+                weight > 0.05 * bound && weight <= bound,
+                "{size}^2 / {downsample}: weight {weight}, bound {bound}"
+            );
+        }
+    }
+
+    #[test]
+    fn fixed_point_unit_leaves_room_for_the_largest_sums() {
+        for texels in [vec![1u64], vec![65536, 921600], vec![16384 * 16384; 4]] {
+            let unit = fixed_point_unit(&texels);
+            let blocking = texels.iter().map(|&n| max_cell_weight(n)).fold(0.0, f64::max);
+            let albedo = texels.iter().map(|&n| max_cell_weight(n)).sum::<f64>();
+            let top = (blocking * std::f64::consts::PI.sqrt()).max(albedo) / unit;
+            assert!(
+                top <= i32::MAX as f64 && top > i32::MAX as f64 / 2.0 || unit == 0.5f64.powi(24),
+                "{texels:?}: {top}"
+            );
+        }
+        assert_eq!(fixed_point_unit(&[65536, 1280 * 720]), 0.5f64.powi(15));
     }
 
     #[test]
