@@ -201,7 +201,8 @@ pub fn inject(c: &CostInputs) -> PassCost {
     }
 }
 
-/// `lpv.geometry_inject`: every texel of every source (each RSM, then the G-buffer) read once
+/// `lpv.geometry_inject`: every texel of every RSM and one texel per camera block of the
+/// G-buffer read once
 /// (depth, normal, albedo or flux); each source's geometry cells that its texels land in (at
 /// most one per texel, at most `(n + 1)^3`) read and written once, 6 blocking values, and as
 /// many albedo cells, 4 values. Arithmetic per texel: five unprojections (the point, two
@@ -214,7 +215,10 @@ pub fn geometry_inject(c: &CostInputs) -> PassCost {
     let e = &c.elements;
     let geometry_cells = (c.settings.grid_resolution as u64 + 1).pow(3);
     let rsm_texels = (c.rsm_size as u64).pow(2);
-    let gbuffer_texels = c.width as u64 * c.height as u64;
+    // One camera surfel per block of Settings::geometry_camera_downsample^2 pixels, read at
+    // the block's centre texel.
+    let block = c.settings.geometry_camera_downsample.max(1);
+    let gbuffer_texels = c.width.div_ceil(block) as u64 * c.height.div_ceil(block) as u64;
     let [rd, rn, rf] = c.texels.rsm;
     let [gd, gn, ga] = c.texels.gbuffer;
     let k = c.rsm_count as u64;

@@ -174,7 +174,8 @@ impl Propagate {
         });
         let params =
             util::uniform_buffer(device, "lpv.propagate.params", std::mem::size_of::<PropagateUniforms>() as u64);
-        let bytes = 3 * config.vector_bytes() * (resolution as u64).pow(3);
+        // A border of one zero cell on every side (propagate.wgsl, padded_index): never written.
+        let bytes = 3 * config.vector_bytes() * (resolution as u64 + 2).pow(3);
         let buffer = |label: &str| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),

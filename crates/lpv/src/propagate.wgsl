@@ -96,6 +96,20 @@ fn load(i: u32) -> vec4<f32> {
     return vec4<f32>(unpack2x16float(h.x), unpack2x16float(h.y));
 }
 
+// The volumes the steps write (the first step's result and the ping-pong pair) have a border
+// of one zero cell around the grid, [channel][(n + 2)^3]: a neighbour outside the grid reads
+// zero, with no test. The injected volume and the sum keep the plain layout (grid_index).
+fn padded_index(c: vec3<i32>) -> u32 {
+    let p = params.grid.resolution + 2u;
+    let q = vec3<u32>(c + vec3<i32>(1));
+    return q.x + p * (q.y + p * q.z);
+}
+
+fn padded_count() -> u32 {
+    let p = params.grid.resolution + 2u;
+    return p * p * p;
+}
+
 fn load_first_step(i: u32) -> vec4<f32> {
     if !HALF {
         return bitcast<vec4<f32>>(vec4<u32>(first_step[2u * i], first_step[2u * i + 1u]));
@@ -145,11 +159,16 @@ fn source(cell: vec3<i32>, lt: vec3<u32>, d: vec3<i32>) -> Rgb {
         return Rgb(tile_r[j], tile_g[j], tile_b[j]);
     }
     let nb = cell - d;
-    if !grid_contains(params.grid, nb) {
-        return Rgb(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    if FIRST {
+        if !grid_contains(params.grid, nb) {
+            return Rgb(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+        }
+        let i = grid_index(params.grid, nb);
+        let count = params.grid.cell_count;
+        return Rgb(load(i), load(i + count), load(i + 2u * count));
     }
-    let i = grid_index(params.grid, nb);
-    let count = params.grid.cell_count;
+    let i = padded_index(nb);
+    let count = padded_count();
     return Rgb(load(i), load(i + count), load(i + 2u * count));
 }
 
@@ -232,10 +251,15 @@ fn propagate(
             var g = vec4<f32>(0.0);
             var b = vec4<f32>(0.0);
             if grid_contains(params.grid, c) {
-                let i = grid_index(params.grid, c);
+                var i = padded_index(c);
+                var stride = padded_count();
+                if FIRST {
+                    i = grid_index(params.grid, c);
+                    stride = count;
+                }
                 r = load(i);
-                g = load(i + count);
-                b = load(i + 2u * count);
+                g = load(i + stride);
+                b = load(i + 2u * stride);
             }
             tile_r[j] = r;
             tile_g[j] = g;
@@ -280,11 +304,13 @@ fn propagate(
         reflect_back(&acc, here, cell, o, 4u, vec3<i32>(0, 0, 1), tz.y);
         reflect_back(&acc, here, cell, o, 5u, vec3<i32>(0, 0, -1), tz.x);
     }
+    let po = padded_index(cell);
+    let padded = padded_count();
     if !FIRST {
         // t(j+1) = y + P t(j)
-        acc.r += load_first_step(o);
-        acc.g += load_first_step(o + count);
-        acc.b += load_first_step(o + 2u * count);
+        acc.r += load_first_step(po);
+        acc.g += load_first_step(po + padded);
+        acc.b += load_first_step(po + 2u * padded);
     }
     if LAST {
         let sum = Rgb(injected[o] + acc.r, injected[o + count] + acc.g, injected[o + 2u * count] + acc.b);
@@ -293,9 +319,9 @@ fn propagate(
         accum[o + 2u * count] = sum.b;
         resolve_into_textures(id, sum);
     } else {
-        store(o, acc.r);
-        store(o + count, acc.g);
-        store(o + 2u * count, acc.b);
+        store(po, acc.r);
+        store(po + padded, acc.g);
+        store(po + 2u * padded, acc.b);
     }
 }
 
