@@ -28,12 +28,19 @@ pub(crate) struct GpuSun {
 }
 
 impl GpuSun {
-    pub fn new(shadow_from_world: Mat4, direction: Vec3, irradiance: Vec3, shadow_texel: f32) -> Self {
+    /// `shadow_texel`: a texel's world-space edge (m); `shadow_size`: the map's texels per side.
+    pub fn new(
+        shadow_from_world: Mat4,
+        direction: Vec3,
+        irradiance: Vec3,
+        shadow_texel: f32,
+        shadow_size: u32,
+    ) -> Self {
         Self {
             shadow_from_world: shadow_from_world.to_cols_array_2d(),
             direction: direction.extend(0.0).to_array(),
             irradiance: irradiance.extend(0.0).to_array(),
-            shadow_texel: [shadow_texel, 0.0, 0.0, 0.0],
+            shadow_texel: [shadow_texel, shadow_size as f32, 1.0 / shadow_size as f32, 0.0],
         }
     }
 }

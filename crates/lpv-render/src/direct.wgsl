@@ -16,7 +16,8 @@ struct Sun {
     direction: vec4<f32>,
     // rgb: irradiance on a surface perpendicular to the sun (W/m^2).
     irradiance: vec4<f32>,
-    // x: world-space edge of one shadow-map texel (m), the normal offset of the lookup.
+    // x: world-space edge of one shadow-map texel (m), the normal offset of the lookup;
+    // y: the map's texels per side, z: their reciprocal.
     shadow_texel: vec4<f32>,
 }
 
@@ -42,21 +43,32 @@ struct Punctual {
 @group(0) @binding(7) var<storage, read> suns: array<Sun>;
 @group(0) @binding(8) var<storage, read> punctuals: array<Punctual>;
 
-// 3x3 taps of 2x2 hardware PCF: a 4x4-texel tent, soft over about two texels.
-fn sun_visibility(layer: u32, p: vec3<f32>) -> f32 {
-    let s = suns[layer].shadow_from_world * vec4<f32>(p, 1.0);
+// The sun's shadow: 3 x 3 PCF (nine 2 x 2 hardware comparison taps one texel apart, a 4 x 4-
+// texel footprint) in four taps (docs/technique.md, section 7). Per axis, with t the lookup
+// point in texels (texel k's centre at t = k), i = floor(t) and f = t - i, the nine taps weight
+// texels i - 1, i, i + 1, i + 2 by (1 - f, 1, 1, f) / 3. One bilinear tap between texels k and
+// k + 1 at k + b / (a + b) weights them a : b, so texels (i - 1, i) are one tap at
+// i - 1 + 1 / (2 - f) of weight 2 - f, and texels (i + 1, i + 2) one at i + 1 + f / (1 + f) of
+// weight 1 + f; the 2D filter is the product of two such axes, the weights sum to 3 x 3 = 9.
+fn sun_visibility(sun: Sun, layer: u32, p: vec3<f32>) -> f32 {
+    let s = sun.shadow_from_world * vec4<f32>(p, 1.0);
     let uv = s.xy * vec2<f32>(0.5, -0.5) + 0.5;
     if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || s.z > 1.0 {
         return 1.0;
     }
-    let texel = 1.0 / vec2<f32>(textureDimensions(shadow_maps));
-    var sum = 0.0;
-    for (var y = -1; y <= 1; y++) {
-        for (var x = -1; x <= 1; x++) {
-            sum += textureSampleCompareLevel(shadow_maps, shadow_sampler, uv + vec2<f32>(f32(x), f32(y)) * texel, layer, s.z);
-        }
-    }
-    return sum / 9.0;
+    let t = uv * sun.shadow_texel.y - 0.5;
+    let i = floor(t);
+    let f = t - i;
+    let w0 = 2.0 - f;
+    let w1 = 1.0 + f;
+    // In uv, texel k's centre is at (k + 0.5) / size.
+    let a = (i - 0.5 + 1.0 / w0) * sun.shadow_texel.z;
+    let b = (i + 1.5 + f / w1) * sun.shadow_texel.z;
+    let v = w0.x * w0.y * textureSampleCompareLevel(shadow_maps, shadow_sampler, a, layer, s.z)
+        + w1.x * w0.y * textureSampleCompareLevel(shadow_maps, shadow_sampler, vec2<f32>(b.x, a.y), layer, s.z)
+        + w0.x * w1.y * textureSampleCompareLevel(shadow_maps, shadow_sampler, vec2<f32>(a.x, b.y), layer, s.z)
+        + w1.x * w1.y * textureSampleCompareLevel(shadow_maps, shadow_sampler, b, layer, s.z);
+    return v / 9.0;
 }
 
 // Irradiance from a point or spot light: I cos / d^2, with glTF's spot falloff (the squared
@@ -87,11 +99,12 @@ fn direct(@builtin(global_invocation_id) id: vec3<u32>) {
         let n = normalize(textureLoad(normal, id.xy, 0).xyz);
         var e = vec3<f32>(0.0);
         for (var i = 0u; i < params.sun_count; i++) {
-            let cos_theta = dot(n, -suns[i].direction.xyz);
+            let sun = suns[i];
+            let cos_theta = dot(n, -sun.direction.xyz);
             if cos_theta > 0.0 {
                 // Offset along the normal by 1.5 texels: beyond the texel's depth slope on any face.
-                let vis = sun_visibility(i, p + n * (1.5 * suns[i].shadow_texel.x));
-                e += suns[i].irradiance.rgb * cos_theta * vis;
+                let vis = sun_visibility(sun, i, p + n * (1.5 * sun.shadow_texel.x));
+                e += sun.irradiance.rgb * cos_theta * vis;
             }
         }
         for (var i = 0u; i < params.punctual_count; i++) {

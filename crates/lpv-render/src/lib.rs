@@ -2,7 +2,9 @@
 //! light propagation volume, direct light, composite and tone mapping.
 //!
 //! One frame, in order: `render.shadow`, `render.rsm`, `render.gbuffer`, `lpv.downsample`,
-//! `lpv.inject`, `lpv.propagate`, `lpv.apply`, `render.direct`, `render.composite`.
+//! `lpv.inject`, `lpv.propagate`, `lpv.apply`, `render.direct`, `render.composite`. The scene's
+//! geometry is static, so a sun's shadow map and RSM are drawn again only when their view
+//! changed (the sun turned, or the volume that the RSM covers moved).
 
 mod composite;
 mod direct;
@@ -130,13 +132,24 @@ pub struct Renderer {
     clip_from_world: Mat4,
     eye: Vec3,
     exposure: f32,
+    /// Per sun, the view its shadow-map layer and its RSM were last drawn with; `None` until
+    /// drawn (or after a failed frame). A view bitwise equal to the new one skips the pass.
+    drawn_shadow: Vec<Option<mesh::ViewUniforms>>,
+    drawn_rsm: Vec<Option<mesh::ViewUniforms>>,
+    last_passes: Vec<&'static str>,
+}
+
+/// Whether a pass drawn with `drawn` must be drawn again to show `view`.
+fn redraw(drawn: &Option<mesh::ViewUniforms>, view: &mesh::ViewUniforms) -> bool {
+    drawn.as_ref().is_none_or(|d| bytemuck::bytes_of(d) != bytemuck::bytes_of(view))
 }
 
 impl Renderer {
     /// Directional lights with a shadow map and an RSM each.
     pub const MAX_SUNS: usize = 8;
 
-    /// Timing labels of the renderer's own passes.
+    /// Timing labels of the renderer's own passes. `render.shadow` and `render.rsm` (one span
+    /// per sun) are timed only in frames that draw them: see [`Renderer::last_frame_passes`].
     pub const PASSES: [&'static str; 5] =
         ["render.shadow", "render.rsm", "render.gbuffer", "render.direct", "render.composite"];
 
@@ -215,7 +228,11 @@ impl Renderer {
             clip_from_world: Mat4::IDENTITY,
             eye: Vec3::ZERO,
             exposure: 1.0,
+            drawn_shadow: Vec::new(),
+            drawn_rsm: Vec::new(),
+            last_passes: Vec::new(),
         };
+        r.invalidate_light_maps();
         r.set_camera(&scene.default_camera())?;
         Ok(r)
     }
@@ -320,8 +337,31 @@ impl Renderer {
         self.lpv.passes()
     }
 
-    /// Encode and submit one frame; with `timer`, every pass is timed.
-    pub fn render(&mut self, ctx: &GpuContext, mut timer: Option<&mut GpuTimer>) -> Result<(), RenderError> {
+    /// The renderer's own passes (labels of [`Renderer::PASSES`]) that the last
+    /// [`Renderer::render`] encoded, in order, one per sun for `render.shadow` and `render.rsm`;
+    /// a shadow map or RSM whose view did not change is not drawn again.
+    pub fn last_frame_passes(&self) -> &[&'static str] {
+        &self.last_passes
+    }
+
+    /// Draw every shadow map and RSM in the next frame even if its view did not change (to time
+    /// them, for instance).
+    pub fn invalidate_light_maps(&mut self) {
+        self.drawn_shadow = vec![None; self.suns.len()];
+        self.drawn_rsm = vec![None; self.suns.len()];
+    }
+
+    /// Encode and submit one frame; with `timer`, every pass it encodes is timed.
+    pub fn render(&mut self, ctx: &GpuContext, timer: Option<&mut GpuTimer>) -> Result<(), RenderError> {
+        let result = self.render_frame(ctx, timer);
+        if result.is_err() {
+            // What was submitted is unknown: draw the light maps afresh next time.
+            self.invalidate_light_maps();
+        }
+        result
+    }
+
+    fn render_frame(&mut self, ctx: &GpuContext, mut timer: Option<&mut GpuTimer>) -> Result<(), RenderError> {
         let (queue, device) = (&ctx.queue, &ctx.device);
         let (lo, hi) = self.bounds;
         let scene_corners = views::corners(lo, hi);
@@ -332,7 +372,11 @@ impl Renderer {
         let casters: Vec<Vec3> = scene_corners.iter().chain(&rsm_corners).copied().collect();
         let mut rsm_frames = Vec::with_capacity(self.suns.len());
         let mut gpu_suns = Vec::with_capacity(self.suns.len());
+        let mut shadow_uniforms = Vec::with_capacity(self.suns.len());
+        let mut rsm_uniforms = Vec::with_capacity(self.suns.len());
         for (i, sun) in self.suns.iter().enumerate() {
+            // The whole scene: independent of the camera, so it is drawn again only when the sun
+            // turns.
             let shadow_view =
                 views::fit_light_view(sun.direction, &scene_corners, &scene_corners, self.settings.shadow_size);
             let snap =
@@ -340,24 +384,20 @@ impl Renderer {
             let rsm_view =
                 views::fit_light_view_snapped(sun.direction, &rsm_corners, &casters, self.settings.rsm_size, snap);
             let towards = -sun.direction;
-            queue.write_buffer(
-                &self.shadow.views[i].buffer,
-                0,
-                bytemuck::bytes_of(&mesh::ViewUniforms::orthographic(
-                    shadow_view.clip_from_world,
-                    towards,
-                    sun.irradiance,
-                )),
-            );
-            queue.write_buffer(
-                &self.rsms[i].view.buffer,
-                0,
-                bytemuck::bytes_of(&mesh::ViewUniforms::orthographic(
-                    rsm_view.clip_from_world,
-                    towards,
-                    sun.irradiance,
-                )),
-            );
+            let shadow_u = mesh::ViewUniforms::orthographic(shadow_view.clip_from_world, towards, sun.irradiance);
+            if redraw(&self.drawn_shadow[i], &shadow_u) {
+                queue.write_buffer(&self.shadow.views[i].buffer, 0, bytemuck::bytes_of(&shadow_u));
+                shadow_uniforms.push(Some(shadow_u));
+            } else {
+                shadow_uniforms.push(None);
+            }
+            let rsm_u = mesh::ViewUniforms::orthographic(rsm_view.clip_from_world, towards, sun.irradiance);
+            if redraw(&self.drawn_rsm[i], &rsm_u) {
+                queue.write_buffer(&self.rsms[i].view.buffer, 0, bytemuck::bytes_of(&rsm_u));
+                rsm_uniforms.push(Some(rsm_u));
+            } else {
+                rsm_uniforms.push(None);
+            }
             rsm_frames.push(RsmFrame {
                 world_from_light_clip: rsm_view.clip_from_world.inverse(),
                 flux_scale: rsm_view.texel_area,
@@ -369,6 +409,7 @@ impl Renderer {
                 sun.direction,
                 sun.irradiance,
                 shadow_view.texel_size,
+                self.settings.shadow_size,
             ));
         }
         queue.write_buffer(
@@ -390,10 +431,18 @@ impl Renderer {
         }
         let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("render.frame") });
         let [l_shadow, l_rsm, l_gbuffer, l_direct, l_composite] = Self::PASSES;
+        let mut passes = Vec::with_capacity(2 * self.suns.len() + 3);
         for i in 0..self.suns.len() {
-            self.shadow.encode(&mut enc, &self.scene, i, timer.as_deref_mut().and_then(|t| t.render(l_shadow)));
-            self.rsms[i].encode(&mut enc, &self.scene, timer.as_deref_mut().and_then(|t| t.render(l_rsm)));
+            if shadow_uniforms[i].is_some() {
+                self.shadow.encode(&mut enc, &self.scene, i, timer.as_deref_mut().and_then(|t| t.render(l_shadow)));
+                passes.push(l_shadow);
+            }
+            if rsm_uniforms[i].is_some() {
+                self.rsms[i].encode(&mut enc, &self.scene, timer.as_deref_mut().and_then(|t| t.render(l_rsm)));
+                passes.push(l_rsm);
+            }
         }
+        passes.extend([l_gbuffer, l_direct, l_composite]);
         self.gbuffer.encode(&mut enc, &self.scene, timer.as_deref_mut().and_then(|t| t.render(l_gbuffer)));
         self.lpv.encode(&mut enc, &self.lpv_bindings, timer.as_deref_mut());
         self.direct.encode(&mut enc, timer.as_deref_mut().and_then(|t| t.compute(l_direct)));
@@ -403,6 +452,13 @@ impl Renderer {
         }
         queue.submit([enc.finish()]);
         ctx.take_errors()?;
+        for (drawn, new) in self.drawn_shadow.iter_mut().zip(shadow_uniforms) {
+            *drawn = new.or(*drawn);
+        }
+        for (drawn, new) in self.drawn_rsm.iter_mut().zip(rsm_uniforms) {
+            *drawn = new.or(*drawn);
+        }
+        self.last_passes = passes;
         Ok(())
     }
 

@@ -70,17 +70,78 @@ pub(crate) struct ViewBinding {
 pub(crate) struct GpuScene {
     meshes: Vec<GpuMesh>,
     material_groups: Vec<wgpu::BindGroup>,
-    double_sided: Vec<bool>,
+    /// Per material: what its pipelines specialise on.
+    keys: Vec<MaterialKey>,
     pub view_layout: wgpu::BindGroupLayout,
     pub material_layout: wgpu::BindGroupLayout,
     /// GPU bytes of the textures, for the record.
     pub texture_bytes: u64,
 }
 
-/// A pass's pipeline for single-sided (back faces culled) and double-sided materials.
+/// What a material's pipelines specialise on: the `override` constants of `mesh.wgsl`, and the
+/// culling of single-sided materials.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct MaterialKey {
+    /// alphaMode MASK (cutoff > 0): the fragment stage may discard. Opaque materials then keep
+    /// the early depth test, and have no fragment stage at all in depth-only passes.
+    pub masked: bool,
+    /// No back-face culling, and the shading normal turns towards the viewer.
+    pub double_sided: bool,
+    /// A base-colour texture; without one, the factor alone (nothing sampled).
+    pub textured: bool,
+    /// A normal map; without one, the mesh normal (nothing sampled).
+    pub normal_mapped: bool,
+}
+
+impl MaterialKey {
+    fn new(m: &lpv_scene::Material, texture_count: usize) -> Self {
+        Self {
+            masked: m.alpha_cutoff.is_some_and(|c| c > 0.0),
+            double_sided: m.double_sided,
+            textured: m.base_color_texture.is_some_and(|t| t < texture_count),
+            normal_mapped: m.normal_texture.is_some_and(|t| t < texture_count),
+        }
+    }
+
+    /// The key as `fragment` sees it: depth-only passes care about the mask (and the texture
+    /// its alpha comes from) and the culling alone, so materials differing in the rest share
+    /// one pipeline.
+    fn for_fragment(self, fragment: &Fragment) -> Self {
+        match fragment {
+            Fragment::Shade { .. } => self,
+            Fragment::DepthOnly => Self {
+                masked: self.masked,
+                double_sided: self.double_sided,
+                textured: self.masked && self.textured,
+                normal_mapped: false,
+            },
+        }
+    }
+
+    fn constants(self) -> [(&'static str, f64); 4] {
+        let f = |b: bool| b as u32 as f64;
+        [
+            ("MASKED", f(self.masked)),
+            ("DOUBLE_SIDED", f(self.double_sided)),
+            ("TEXTURED", f(self.textured)),
+            ("NORMAL_MAPPED", f(self.normal_mapped)),
+        ]
+    }
+}
+
+/// The fragment stage of a raster pass.
+pub(crate) enum Fragment<'a> {
+    /// Depth only: no fragment stage, but `fs_mask` for alpha-masked materials.
+    DepthOnly,
+    /// `entry` (in the pass's source) writes `targets`, for every material.
+    Shade { entry: &'a str, targets: &'a [Option<wgpu::ColorTargetState>] },
+}
+
+/// A pass's pipelines, one per distinct [`MaterialKey`] (as the pass sees it) in the scene.
 pub(crate) struct MeshPipelines {
-    single: wgpu::RenderPipeline,
-    double: wgpu::RenderPipeline,
+    pipelines: Vec<wgpu::RenderPipeline>,
+    /// Per material: its index in `pipelines`.
+    of_material: Vec<usize>,
 }
 
 const VERTEX_FRAGMENT: wgpu::ShaderStages = wgpu::ShaderStages::VERTEX_FRAGMENT;
@@ -272,8 +333,8 @@ impl GpuScene {
                 })
             })
             .collect();
-        let double_sided = scene.materials.iter().map(|m| m.double_sided).collect();
-        Self { meshes, material_groups, double_sided, view_layout, material_layout, texture_bytes }
+        let keys = scene.materials.iter().map(|m| MaterialKey::new(m, textures.len())).collect();
+        Self { meshes, material_groups, keys, view_layout, material_layout, texture_bytes }
     }
 
     pub fn view(&self, device: &wgpu::Device, label: &str) -> ViewBinding {
@@ -291,14 +352,14 @@ impl GpuScene {
         ViewBinding { buffer, group }
     }
 
-    /// Pipelines of one raster pass. `fragment`: the entry point in `source` (prepended with
-    /// `mesh.wgsl`) and its targets; `None` for depth only.
+    /// Pipelines of one raster pass: `source` (prepended with `mesh.wgsl`) holds the fragment
+    /// entry points; one pipeline per distinct material key, specialised for it.
     pub fn pipelines(
         &self,
         device: &wgpu::Device,
         label: &str,
         source: &str,
-        fragment: Option<(&str, &[Option<wgpu::ColorTargetState>])>,
+        fragment: Fragment,
         bias: wgpu::DepthBiasState,
     ) -> MeshPipelines {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -311,7 +372,12 @@ impl GpuScene {
             immediate_size: 0,
         });
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4];
-        let make = |cull: Option<wgpu::Face>| {
+        let make = |key: MaterialKey| {
+            let constants = key.constants();
+            let (entry, targets): (Option<&str>, &[Option<wgpu::ColorTargetState>]) = match fragment {
+                Fragment::Shade { entry, targets } => (Some(entry), targets),
+                Fragment::DepthOnly => (key.masked.then_some("fs_mask"), &[]),
+            };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
@@ -327,7 +393,7 @@ impl GpuScene {
                 },
                 primitive: wgpu::PrimitiveState {
                     front_face: wgpu::FrontFace::Ccw,
-                    cull_mode: cull,
+                    cull_mode: (!key.double_sided).then_some(wgpu::Face::Back),
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
@@ -338,17 +404,32 @@ impl GpuScene {
                     bias,
                 }),
                 multisample: Default::default(),
-                fragment: fragment.map(|(entry, targets)| wgpu::FragmentState {
+                fragment: entry.map(|entry| wgpu::FragmentState {
                     module: &module,
                     entry_point: Some(entry),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        ..Default::default()
+                    },
                     targets,
                 }),
                 multiview_mask: None,
                 cache: None,
             })
         };
-        MeshPipelines { single: make(Some(wgpu::Face::Back)), double: make(None) }
+        let mut keys: Vec<MaterialKey> = Vec::new();
+        let of_material = self
+            .keys
+            .iter()
+            .map(|k| {
+                let k = k.for_fragment(&fragment);
+                keys.iter().position(|x| *x == k).unwrap_or_else(|| {
+                    keys.push(k);
+                    keys.len() - 1
+                })
+            })
+            .collect();
+        MeshPipelines { pipelines: keys.into_iter().map(make).collect(), of_material }
     }
 
     /// One raster pass that clears `colors` and `depth` and draws the whole scene into them.
@@ -376,8 +457,13 @@ impl GpuScene {
 
     fn draw(&self, pass: &mut wgpu::RenderPass, pipelines: &MeshPipelines, view: &ViewBinding) {
         pass.set_bind_group(0, &view.group, &[]);
+        let mut current = usize::MAX;
         for m in &self.meshes {
-            pass.set_pipeline(if self.double_sided[m.material] { &pipelines.double } else { &pipelines.single });
+            let p = pipelines.of_material[m.material];
+            if p != current {
+                pass.set_pipeline(&pipelines.pipelines[p]);
+                current = p;
+            }
             pass.set_bind_group(1, &self.material_groups[m.material], &[]);
             pass.set_vertex_buffer(0, m.vertices.slice(..));
             pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -411,7 +497,8 @@ impl SurfacePass {
         (width, height): (u32, u32),
     ) -> Self {
         let targets = [Some(NORMAL_FORMAT.into()), Some(color_format.into())];
-        let pipelines = scene.pipelines(device, label, source, Some((fragment_entry, &targets)), Default::default());
+        let fragment = Fragment::Shade { entry: fragment_entry, targets: &targets };
+        let pipelines = scene.pipelines(device, label, source, fragment, Default::default());
         Self {
             label,
             pipelines,

@@ -10,10 +10,22 @@ struct View {
     irradiance: vec4<f32>,
 }
 
+// Each pipeline is specialised for the materials it draws (mesh.rs, MaterialKey): set per
+// fragment stage, so that opaque materials never discard (the rasterizer keeps its early depth
+// test) and untextured or unmapped ones sample nothing.
+// alphaMode MASK: fragments with alpha below material.alpha_cutoff are holes.
+override MASKED: bool;
+// Both faces are shaded: the normal turns towards the viewer.
+override DOUBLE_SIDED: bool;
+// A base-colour texture multiplies material.base_color.
+override TEXTURED: bool;
+// A normal map (applied where the mesh has tangents).
+override NORMAL_MAPPED: bool;
+
 struct Material {
     // Linear albedo factor in rgb, opacity factor in a.
     base_color: vec4<f32>,
-    // 1: shade both faces (flip the normal towards the viewer).
+    // 1: shade both faces; the pipelines read it as DOUBLE_SIDED.
     double_sided: u32,
     // alphaMode MASK: fragments with alpha below this are holes; 0 for opaque materials.
     alpha_cutoff: f32,
@@ -59,14 +71,18 @@ fn vs_main(v: VertexIn) -> VertexOut {
 
 // Linear albedo (rgb) and opacity (a); discards the fragment where an alpha mask cuts it.
 fn material_albedo(uv: vec2<f32>) -> vec4<f32> {
-    let c = material.base_color * textureSample(base_color_texture, base_color_sampler, uv);
-    if material.alpha_cutoff > 0.0 && c.a < material.alpha_cutoff {
+    var c = material.base_color;
+    if TEXTURED {
+        c *= textureSample(base_color_texture, base_color_sampler, uv);
+    }
+    if MASKED && c.a < material.alpha_cutoff {
         discard;
     }
     return c;
 }
 
-// Depth-only passes: the alpha mask alone.
+// Depth-only passes of alpha-masked materials: the mask alone (opaque ones have no fragment
+// stage).
 @fragment
 fn fs_mask(in: VertexOut) {
     _ = material_albedo(in.uv);
@@ -75,20 +91,23 @@ fn fs_mask(in: VertexOut) {
 // The shading normal with the material's normal map applied (where the mesh has tangents),
 // then, for double-sided materials, turned towards the viewer.
 fn material_normal(in: VertexOut) -> vec3<f32> {
-    let texel = textureSample(normal_texture, base_color_sampler, in.uv).xyz * 2.0 - 1.0;
     var n = normalize(in.normal);
-    let t_len = length(in.tangent.xyz);
-    if material.normal_scale > 0.0 && t_len > 0.0 {
-        let t = normalize(in.tangent.xyz - n * dot(n, in.tangent.xyz));
-        let b = cross(n, t) * in.tangent.w;
-        let m = vec3<f32>(texel.xy * material.normal_scale, texel.z);
-        n = normalize(t * m.x + b * m.y + n * m.z);
+    if NORMAL_MAPPED {
+        // Sampled outside the per-fragment tangent test: implicit derivatives need uniform
+        // control flow.
+        let texel = textureSample(normal_texture, base_color_sampler, in.uv).xyz * 2.0 - 1.0;
+        if length(in.tangent.xyz) > 0.0 {
+            let t = normalize(in.tangent.xyz - n * dot(n, in.tangent.xyz));
+            let b = cross(n, t) * in.tangent.w;
+            let m = vec3<f32>(texel.xy * material.normal_scale, texel.z);
+            n = normalize(t * m.x + b * m.y + n * m.z);
+        }
     }
     var to_viewer = view.towards_viewer.xyz;
     if view.towards_viewer.w == 0.0 {
         to_viewer = view.towards_viewer.xyz - in.world;
     }
-    if material.double_sided == 1u && dot(normalize(in.normal), to_viewer) < 0.0 {
+    if DOUBLE_SIDED && dot(normalize(in.normal), to_viewer) < 0.0 {
         n = -n;
     }
     return n;

@@ -1,6 +1,6 @@
 //! `render.shadow`: one depth map per sun, layers of one array texture, for direct shadows.
 
-use crate::mesh::{GpuScene, MeshPipelines, ViewBinding, DEPTH_FORMAT};
+use crate::mesh::{Fragment, GpuScene, MeshPipelines, ViewBinding, DEPTH_FORMAT};
 
 pub(crate) struct ShadowMaps {
     pipelines: MeshPipelines,
@@ -18,7 +18,7 @@ impl ShadowMaps {
         // Slope-scaled bias against acne on surfaces steep to the light; the lookup also offsets
         // along the normal (direct.wgsl). A fragment stage only for alpha masks (`fs_mask`).
         let bias = wgpu::DepthBiasState { constant: 0, slope_scale: 1.5, clamp: 0.0 };
-        let pipelines = scene.pipelines(device, "render.shadow", "", Some(("fs_mask", &[])), bias);
+        let pipelines = scene.pipelines(device, "render.shadow", "", Fragment::DepthOnly, bias);
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("render.shadow.depth"),
             size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: layers },

@@ -364,3 +364,57 @@ fn stabilized_volume_moves_in_whole_cells_without_changing_the_light() {
     assert_eq!(d_sub, 0.0, "a sub-cell move of a stabilized volume changed the light");
     assert!(d_whole < 0.25 * d_half, "whole-cell move {d_whole} against half a cell unstabilized {d_half}");
 }
+
+#[test]
+fn light_maps_are_drawn_again_only_when_their_view_changes() {
+    let ctx = gpu();
+    let scene = Scene::builtin("cornell").unwrap();
+    let mut r = Renderer::new(&ctx, &scene, &small()).unwrap();
+    let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, 16).expect("lavapipe and real GPUs have timestamp queries");
+    let mut frame = |r: &mut Renderer| {
+        r.render(&ctx, Some(&mut timer)).unwrap();
+        let spans: Vec<&str> = timer.read(&ctx.device).unwrap().spans.iter().map(|s| s.label).collect();
+        let renderer_spans: Vec<&str> = spans.into_iter().filter(|l| l.starts_with("render.")).collect();
+        assert_eq!(renderer_spans, r.last_frame_passes(), "timed spans and encoded passes differ");
+        (r.last_frame_passes().to_vec(), r.read_images(&ctx).unwrap())
+    };
+    let per_frame = ["render.gbuffer", "render.direct", "render.composite"];
+    let same = |a: &lpv_render::FrameImages, b: &lpv_render::FrameImages| {
+        a.direct == b.direct && a.indirect == b.indirect && a.final_rgba8 == b.final_rgba8
+    };
+
+    let (passes, first) = frame(&mut r);
+    assert_eq!(passes, Renderer::PASSES);
+    // Same camera and sun: the shadow map and the RSM are kept, and nothing changes.
+    let (passes, second) = frame(&mut r);
+    assert_eq!(passes, per_frame);
+    assert!(same(&first, &second), "a frame that kept its light maps differs from the one that drew them");
+    // Another camera sees the same fitted volume: still nothing to redraw.
+    let mut camera = scene.default_camera();
+    camera.eye += Vec3::new(0.05, 0.02, 0.0);
+    r.set_camera(&camera).unwrap();
+    assert_eq!(frame(&mut r).0, per_frame);
+
+    // Moving the volume moves the RSM (it covers the volume), not the shadow map.
+    let p = r.placement();
+    r.set_volume_centre(p.centre() + Vec3::new(p.cell_size, 0.0, 0.0), p.cell_size).unwrap();
+    assert_eq!(frame(&mut r).0, [&["render.rsm"][..], &per_frame].concat());
+    r.set_camera(&scene.default_camera()).unwrap();
+    assert_eq!(frame(&mut r).0, [&["render.rsm"][..], &per_frame].concat());
+
+    // Turning the sun redraws both, and the image is what a fresh renderer of that sun gives.
+    let (d, _) = r.suns()[0];
+    let turned = (d + Vec3::new(0.05, 0.0, 0.03)).normalize();
+    r.set_sun_direction(0, turned).unwrap();
+    let (passes, after) = frame(&mut r);
+    assert_eq!(passes, Renderer::PASSES);
+    assert!(!same(&first, &after), "turning the sun changed nothing");
+    let mut fresh = Renderer::new(&ctx, &scene, &small()).unwrap();
+    fresh.set_sun_direction(0, turned).unwrap();
+    fresh.render(&ctx, None).unwrap();
+    assert!(same(&fresh.read_images(&ctx).unwrap(), &after), "cached and fresh light maps differ");
+
+    // On request everything is drawn again.
+    r.invalidate_light_maps();
+    assert_eq!(frame(&mut r).0, Renderer::PASSES);
+}
