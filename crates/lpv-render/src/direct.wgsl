@@ -50,20 +50,20 @@ struct Punctual {
 // k + 1 at k + b / (a + b) weights them a : b, so texels (i - 1, i) are one tap at
 // i - 1 + 1 / (2 - f) of weight 2 - f, and texels (i + 1, i + 2) one at i + 1 + f / (1 + f) of
 // weight 1 + f; the 2D filter is the product of two such axes, the weights sum to 3 x 3 = 9.
-fn sun_visibility(sun: Sun, layer: u32, p: vec3<f32>) -> f32 {
-    let s = sun.shadow_from_world * vec4<f32>(p, 1.0);
+fn sun_visibility(layer: u32, p: vec3<f32>) -> f32 {
+    let s = suns[layer].shadow_from_world * vec4<f32>(p, 1.0);
     let uv = s.xy * vec2<f32>(0.5, -0.5) + 0.5;
     if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || s.z > 1.0 {
         return 1.0;
     }
-    let t = uv * sun.shadow_texel.y - 0.5;
+    let t = uv * suns[layer].shadow_texel.y - 0.5;
     let i = floor(t);
     let f = t - i;
     let w0 = 2.0 - f;
     let w1 = 1.0 + f;
     // In uv, texel k's centre is at (k + 0.5) / size.
-    let a = (i - 0.5 + 1.0 / w0) * sun.shadow_texel.z;
-    let b = (i + 1.5 + f / w1) * sun.shadow_texel.z;
+    let a = (i - 0.5 + 1.0 / w0) * suns[layer].shadow_texel.z;
+    let b = (i + 1.5 + f / w1) * suns[layer].shadow_texel.z;
     let v = w0.x * w0.y * textureSampleCompareLevel(shadow_maps, shadow_sampler, a, layer, s.z)
         + w1.x * w0.y * textureSampleCompareLevel(shadow_maps, shadow_sampler, vec2<f32>(b.x, a.y), layer, s.z)
         + w0.x * w1.y * textureSampleCompareLevel(shadow_maps, shadow_sampler, vec2<f32>(a.x, b.y), layer, s.z)
@@ -99,12 +99,11 @@ fn direct(@builtin(global_invocation_id) id: vec3<u32>) {
         let n = normalize(textureLoad(normal, id.xy, 0).xyz);
         var e = vec3<f32>(0.0);
         for (var i = 0u; i < params.sun_count; i++) {
-            let sun = suns[i];
-            let cos_theta = dot(n, -sun.direction.xyz);
+            let cos_theta = dot(n, -suns[i].direction.xyz);
             if cos_theta > 0.0 {
                 // Offset along the normal by 1.5 texels: beyond the texel's depth slope on any face.
-                let vis = sun_visibility(sun, i, p + n * (1.5 * sun.shadow_texel.x));
-                e += sun.irradiance.rgb * cos_theta * vis;
+                let vis = sun_visibility(i, p + n * (1.5 * suns[i].shadow_texel.x));
+                e += suns[i].irradiance.rgb * cos_theta * vis;
             }
         }
         for (var i = 0u; i < params.punctual_count; i++) {

@@ -131,7 +131,7 @@ impl MaterialKey {
 
 /// The fragment stage of a raster pass.
 pub(crate) enum Fragment<'a> {
-    /// Depth only: no fragment stage, but `fs_mask` for alpha-masked materials.
+    /// Depth only (`vs_depth`): no fragment stage, but `fs_mask` for alpha-masked materials.
     DepthOnly,
     /// `entry` (in the pass's source) writes `targets`, for every material.
     Shade { entry: &'a str, targets: &'a [Option<wgpu::ColorTargetState>] },
@@ -374,16 +374,16 @@ impl GpuScene {
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4];
         let make = |key: MaterialKey| {
             let constants = key.constants();
-            let (entry, targets): (Option<&str>, &[Option<wgpu::ColorTargetState>]) = match fragment {
-                Fragment::Shade { entry, targets } => (Some(entry), targets),
-                Fragment::DepthOnly => (key.masked.then_some("fs_mask"), &[]),
+            let (vertex, entry, targets): (&str, Option<&str>, &[Option<wgpu::ColorTargetState>]) = match fragment {
+                Fragment::Shade { entry, targets } => ("vs_main", Some(entry), targets),
+                Fragment::DepthOnly => ("vs_depth", key.masked.then_some("fs_mask"), &[]),
             };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
                 vertex: wgpu::VertexState {
                     module: &module,
-                    entry_point: Some("vs_main"),
+                    entry_point: Some(vertex),
                     compilation_options: Default::default(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<Vertex>() as u64,

@@ -81,10 +81,21 @@ fn material_albedo(uv: vec2<f32>) -> vec4<f32> {
     return c;
 }
 
+// Depth-only passes: the position, and the texture coordinates for alpha masks.
+struct DepthOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+}
+
+@vertex
+fn vs_depth(v: VertexIn) -> DepthOut {
+    return DepthOut(view.clip_from_world * vec4<f32>(v.position, 1.0), v.uv);
+}
+
 // Depth-only passes of alpha-masked materials: the mask alone (opaque ones have no fragment
 // stage).
 @fragment
-fn fs_mask(in: VertexOut) {
+fn fs_mask(in: DepthOut) {
     _ = material_albedo(in.uv);
 }
 
