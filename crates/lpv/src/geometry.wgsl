@@ -107,10 +107,18 @@ fn surfel_sums(block: vec2<u32>, size: vec2<u32>) -> SurfelSums {
     let g = inject_params.grid;
     let step = 2.0 * vec2<f32>(extent) / vec2<f32>(size);
     let ndc = texel_ndc(xy, size, d);
-    let p = unproject(ndc);
-    let px = unproject(ndc + vec3<f32>(step.x, 0.0, 0.0));
-    let py = unproject(ndc + vec3<f32>(0.0, step.y, 0.0));
-    let ray = normalize(unproject(vec3<f32>(ndc.xy, 0.5)) - unproject(vec3<f32>(ndc.xy, 0.0)));
+    // The point, its neighbours one block away in x and y at the same depth, and the view ray
+    // (clip depth 0 to 0.5): one matrix product, the others by adding its columns.
+    let m = inject_params.world_from_clip;
+    let h = m * vec4<f32>(ndc, 1.0);
+    let p = h.xyz / h.w;
+    let hx = h + step.x * m[0];
+    let hy = h + step.y * m[1];
+    let near = h - d * m[2];
+    let mid = near + 0.5 * m[2];
+    let px = hx.xyz / hx.w;
+    let py = hy.xyz / hy.w;
+    let ray = normalize(mid.xyz / mid.w - near.xyz / near.w);
     // The block's footprint on the surface, capped at one texel by one cell diagonal per texel.
     let cross_section = abs(dot(cross(px - p, py - p), ray));
     let cap = sqrt(cross_section * f32(extent.x * extent.y)) * SQRT_3 * g.cell_size;
@@ -198,9 +206,17 @@ fn fixed_sh6(o: u32) -> Sh6 {
     return Sh6(a, vec4<f32>(f32(blocking[o + 4u]) * u, f32(blocking[o + 5u]) * u, 0.0, 0.0));
 }
 
-fn blocking_eval(cell: u32, w: Sh6) -> f32 {
-    let c = fixed_sh6(cell * 6u);
-    return dot(c.a, w.a) + c.b.x * w.b.x + c.b.y * w.b.y;
+fn sh6_dot(c: Sh6, w: Sh6) -> f32 {
+    return dot(c.a, w.a) + dot(c.b.xy, w.b.xy);
+}
+
+// The blocking of the four geometry cells around a face (their SH6 summed), of one source.
+fn corner_sum(source_offset: u32, corners: vec4<u32>) -> Sh6 {
+    let c0 = fixed_sh6((source_offset + corners.x) * 6u);
+    let c1 = fixed_sh6((source_offset + corners.y) * 6u);
+    let c2 = fixed_sh6((source_offset + corners.z) * 6u);
+    let c3 = fixed_sh6((source_offset + corners.w) * 6u);
+    return Sh6(c0.a + c1.a + c2.a + c3.a, c0.b + c1.b + c2.b + c3.b);
 }
 
 fn albedo_at(cell: u32) -> vec4<f32> {
@@ -209,53 +225,65 @@ fn albedo_at(cell: u32) -> vec4<f32> {
     return vec4<f32>(v) * resolve_params.cell_areas_per_unit;
 }
 
+// The face on the minus side of the cell along `axis` (called with constant axes): its
+// transmittance for the five directions of reference::geometry::blocking_directions, the
+// largest blocking of any source (they see the same surfaces), and its albedo.
+fn resolve_face(id: vec3<u32>, axis: u32) {
+    let g = resolve_params.grid;
+    let res = g.resolution + 1u;
+    let per_source = res * res * res;
+    let a = unit(axis);
+    let e1 = unit(axis + 1u);
+    let e2 = unit(axis + 2u);
+    let u1 = vec3<u32>(e1);
+    let u2 = vec3<u32>(e2);
+    let corners = vec4<u32>(
+        geometry_index(id, res),
+        geometry_index(id + u1, res),
+        geometry_index(id + u2, res),
+        geometry_index(id + u1 + u2, res),
+    );
+    // Per direction w its basis and 1 / (4 w.a): the mean of the four corners over the face's
+    // projected area.
+    let w1 = normalize(a + 0.5 * e1);
+    let w2 = normalize(a - 0.5 * e1);
+    let w3 = normalize(a + 0.5 * e2);
+    let w4 = normalize(a - 0.5 * e2);
+    let basis0 = sh6_basis(a);
+    let basis1 = sh6_basis(w1);
+    let basis2 = sh6_basis(w2);
+    let basis3 = sh6_basis(w3);
+    let basis4 = sh6_basis(w4);
+    let scale = vec4<f32>(0.25 / dot(w1, a), 0.25 / dot(w2, a), 0.25 / dot(w3, a), 0.25 / dot(w4, a));
+    var straight = 0.0;
+    var slanted = vec4<f32>(0.0);
+    for (var s = 0u; s < resolve_params.source_count; s++) {
+        let c = corner_sum(s * per_source, corners);
+        straight = max(straight, 0.25 * sh6_dot(c, basis0));
+        let b = vec4<f32>(sh6_dot(c, basis1), sh6_dot(c, basis2), sh6_dot(c, basis3), sh6_dot(c, basis4));
+        slanted = max(slanted, b * scale);
+    }
+    let out = grid_index(g, vec3<i32>(id)) * 15u + axis * 5u;
+    transmittance[out] = 1.0 - clamp(straight, 0.0, 1.0);
+    let t = vec4<f32>(1.0) - clamp(slanted, vec4<f32>(0.0), vec4<f32>(1.0));
+    transmittance[out + 1u] = t.x;
+    transmittance[out + 2u] = t.y;
+    transmittance[out + 3u] = t.z;
+    transmittance[out + 4u] = t.w;
+    let sum = albedo_at(corners.x) + albedo_at(corners.y) + albedo_at(corners.z) + albedo_at(corners.w);
+    var rgb = vec3<f32>(0.0);
+    if sum.w > 0.0 {
+        rgb = sum.rgb / sum.w;
+    }
+    face_albedo[grid_index(g, vec3<i32>(id)) * 3u + axis] = vec4<f32>(rgb, 0.0);
+}
+
 @compute @workgroup_size(4, 4, 4)
 fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
-    let g = resolve_params.grid;
-    let n = g.resolution;
-    if any(id >= vec3<u32>(n)) {
+    if any(id >= vec3<u32>(resolve_params.grid.resolution)) {
         return;
     }
-    let res = n + 1u;
-    let per_source = res * res * res;
-    let out = grid_index(g, vec3<i32>(id)) * 15u;
-    for (var axis = 0u; axis < 3u; axis++) {
-        let a = unit(axis);
-        let e1 = unit(axis + 1u);
-        let e2 = unit(axis + 2u);
-        let u1 = vec3<u32>(e1);
-        let u2 = vec3<u32>(e2);
-        let corners = array<u32, 4>(
-            geometry_index(id, res),
-            geometry_index(id + u1, res),
-            geometry_index(id + u2, res),
-            geometry_index(id + u1 + u2, res),
-        );
-        // reference::geometry::blocking_directions
-        let dirs = array<vec3<f32>, 5>(
-            a,
-            normalize(a + 0.5 * e1),
-            normalize(a - 0.5 * e1),
-            normalize(a + 0.5 * e2),
-            normalize(a - 0.5 * e2),
-        );
-        for (var k = 0u; k < 5u; k++) {
-            let w = dirs[k];
-            let basis = sh6_basis(w);
-            var b = 0.0;
-            for (var s = 0u; s < resolve_params.source_count; s++) {
-                let o = s * per_source;
-                let sum = blocking_eval(o + corners[0], basis) + blocking_eval(o + corners[1], basis)
-                    + blocking_eval(o + corners[2], basis) + blocking_eval(o + corners[3], basis);
-                b = max(b, sum / (4.0 * dot(w, a)));
-            }
-            transmittance[out + axis * 5u + k] = 1.0 - clamp(b, 0.0, 1.0);
-        }
-        let sum = albedo_at(corners[0]) + albedo_at(corners[1]) + albedo_at(corners[2]) + albedo_at(corners[3]);
-        var rgb = vec3<f32>(0.0);
-        if sum.w > 0.0 {
-            rgb = sum.rgb / sum.w;
-        }
-        face_albedo[grid_index(g, vec3<i32>(id)) * 3u + axis] = vec4<f32>(rgb, 0.0);
-    }
+    resolve_face(id, 0u);
+    resolve_face(id, 1u);
+    resolve_face(id, 2u);
 }

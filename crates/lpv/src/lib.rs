@@ -85,9 +85,10 @@ pub struct Settings {
     /// Camera texels per geometry-volume surfel along each axis (1 to 16): the G-buffer is read
     /// as one surfel per `n x n` block (its centre texel with the block's footprint); the RSMs
     /// keep one surfel per texel. Higher: `lpv.geometry_inject` reads `n^2` times fewer
-    /// texels, the camera's blocking is sampled more coarsely. Default 2 (measured,
-    /// docs/technique.md: a quarter of the pass's time, cornell_sun's indirect energy within
-    /// half a point of one surfel per texel; 4 moves it by 2.4 points).
+    /// texels, the camera's blocking is sampled more coarsely. Default 1: 2 cuts the pass to a
+    /// quarter but changes cornell_sun's indirect light by 1.8 % relative MAE against one
+    /// surfel per texel (docs/technique.md), more than the 1 % a speed change may; 4 moves its
+    /// energy by 2.4 points.
     pub geometry_camera_downsample: u32,
     /// The directional-derivative dampening of the lookup (N.6.3): where the volume's light
     /// grows behind a surface, the part that its gradient says came through the surface is
@@ -142,7 +143,7 @@ impl Settings {
             light_shift_cells: 0.0,
             propagation: PropagationScheme::SixDirection,
             geometry_volume: false,
-            geometry_camera_downsample: 2,
+            geometry_camera_downsample: 1,
             dampening: false,
             multiple_bounces: false,
             half_precision_propagation: true,
