@@ -27,6 +27,10 @@ pub(crate) struct BenchArgs {
     /// Also write the results to FILE as JSON.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
+    /// Draw the shadow maps and RSMs every frame, as when the sun moves every frame (by
+    /// default they are drawn only when their view changes, so a still scene times none).
+    #[arg(long)]
+    redraw_light_maps: bool,
 }
 
 #[derive(clap::Args)]
@@ -77,6 +81,9 @@ pub(crate) fn run(args: &BenchArgs) -> Result<()> {
     );
     let mut frames = Vec::with_capacity(args.frames as usize);
     for _ in 0..args.frames {
+        if args.redraw_light_maps {
+            renderer.invalidate_light_maps();
+        }
         renderer.render(&ctx, Some(&mut timer))?;
         let done = timer.poll().context("reading GPU timestamps")?;
         bar.inc(done.len() as u64);
@@ -112,6 +119,7 @@ pub(crate) fn run(args: &BenchArgs) -> Result<()> {
             "width": settings.width,
             "height": settings.height,
             "frames": args.frames,
+            "redraw_light_maps": args.redraw_light_maps,
             "settings": settings_json(&settings.lpv),
             "passes": report.passes_json(),
             "frame": { "median_ms": frame.0, "p10_ms": frame.1, "p90_ms": frame.2 },

@@ -25,8 +25,9 @@ fn read_json(path: &std::path::Path) -> serde_json::Value {
 fn bench_times_every_pass_against_a_positive_roofline() {
     let dir = temp_dir("run");
     let json = dir.join("bench.json");
+    // Light maps drawn every frame, so that their passes are timed too.
     let out = lpv()
-        .args(["bench", "cornell", "--frames", "3", "--width", "64", "--height", "36", "--json"])
+        .args(["bench", "cornell", "--frames", "3", "--width", "64", "--height", "36", "--redraw-light-maps", "--json"])
         .arg(&json)
         .output()
         .unwrap();
@@ -41,6 +42,7 @@ fn bench_times_every_pass_against_a_positive_roofline() {
     assert!(v["adapter"].as_str().is_some_and(|a| !a.is_empty()));
     assert_eq!((v["width"].as_u64(), v["height"].as_u64(), v["frames"].as_u64()), (Some(64), Some(36), Some(3)));
     assert_eq!(v["settings"]["grid"], 32);
+    assert_eq!(v["redraw_light_maps"], true);
     let roof = &v["roofline"];
     for k in ["bandwidth_gb_s", "gflop_s"] {
         let x = roof[k].as_f64().unwrap_or(f64::NAN);

@@ -79,9 +79,12 @@ fn default_render_writes_four_files_and_shows_colour_bleeding() {
     assert_eq!((t["width"].as_u64(), t["height"].as_u64()), (Some(320), Some(180)));
     assert!(t["device"].as_str().is_some_and(|d| !d.is_empty()));
     assert!(t["lpv_bytes"].as_u64().is_some_and(|b| b > 0));
-    for pass in
-        ["gbuffer", "shadow", "rsm", "downsample", "inject", "propagate", "apply", "direct", "composite", "frame"]
-    {
+    // The shadow map and the RSM are drawn once, in the untimed first frame: the sun and the
+    // volume stay put (`lpv bench --redraw-light-maps` times them).
+    for pass in ["shadow", "rsm"] {
+        assert!(t["passes"].get(pass).is_none(), "{pass} timed although its view did not change: {t}");
+    }
+    for pass in ["gbuffer", "downsample", "inject", "propagate", "apply", "direct", "composite", "frame"] {
         let ms = t["passes"][pass].as_f64().unwrap_or_else(|| panic!("timings.json lacks passes.{pass}: {t}"));
         assert!(ms.is_finite() && ms >= 0.0, "{pass}: {ms}");
     }
