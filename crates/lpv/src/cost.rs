@@ -121,6 +121,9 @@ pub struct CostInputs {
     pub width: u32,
     pub height: u32,
     pub texels: InputTexels,
+    /// The propagation steps run in flux form (six directions' fluxes per cell between steps
+    /// instead of SH vectors; propagate.wgsl `propagate_flux`).
+    pub flux_steps: bool,
 }
 
 // Flops of the building blocks, as the shaders write them.
@@ -282,7 +285,9 @@ pub fn geometry_resolve(c: &CostInputs) -> PassCost {
 /// basis and three lobe FMAs (3 x 7 + 3 x 4 x 2), plus 4 multiplies with occlusion; with
 /// bounces the same pairs again: three dot products, the blocked fraction (1 + 4), and per pair
 /// the reflected flux (3 multiplies) and its lobe (3 channels x 4 FMA); per cell the 12 adds of
-/// `y` (steps after the first) and of `x` (the last).
+/// `y` (steps after the first) and of `x` (the last). In flux form ([`CostInputs::flux_steps`])
+/// a step hands the next six rgb fluxes per cell instead of three SH vectors; the arithmetic is
+/// the same, split between the sender (the dot products) and the receiver (the lobes).
 pub fn propagate(c: &CostInputs) -> PassCost {
     let e = &c.elements;
     let s = &c.settings;
@@ -297,17 +302,23 @@ pub fn propagate(c: &CostInputs) -> PassCost {
     let occluded = if s.geometry_volume { iterations.saturating_sub(1) } else { 0 };
     let bounces = if s.multiple_bounces && s.geometry_volume { occluded } else { 0 };
     let volume = cells * 3;
+    // What a step hands the next: three SH vectors per cell, or in flux form six directions'
+    // rgb fluxes (one record each).
+    let between = if c.flux_steps { cells * 6 } else { volume };
     let textures = if s.dampening { 4 } else { 3 };
     let (mut read, mut written) = (0, 0);
     if iterations > 0 {
-        // First step: x in, y out (unless it is also the last).
+        // First step: x in, y out (and in flux form y's fluxes) unless it is also the last.
         read += volume * e.injection_sh;
         if iterations > 1 {
             written += volume * e.propagation_sh;
+            if c.flux_steps {
+                written += between * e.propagation_sh;
+            }
         }
         // Later steps: source and y in, result out (the last writes the sum instead).
-        read += iterations.saturating_sub(1) * 2 * volume * e.propagation_sh;
-        written += iterations.saturating_sub(2) * volume * e.propagation_sh;
+        read += iterations.saturating_sub(1) * (between + volume) * e.propagation_sh;
+        written += iterations.saturating_sub(2) * between * e.propagation_sh;
         if iterations > 1 {
             read += volume * e.injection_sh;
         }
@@ -365,6 +376,7 @@ mod tests {
             width: 320,
             height: 180,
             texels: InputTexels { rsm: [4, 8, 8], gbuffer: [4, 8, 8] },
+            flux_steps: false,
         }
     }
 

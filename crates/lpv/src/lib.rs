@@ -597,6 +597,7 @@ impl Lpv {
     pub fn pass_costs(&self, bindings: &LpvBindings) -> Vec<cost::PassCost> {
         let out = self.apply.output.size();
         cost::passes(&cost::CostInputs {
+            flux_steps: self.propagate.flux(),
             settings: self.settings.clone(),
             elements: cost::Elements::of(&self.settings),
             rsm_size: self.downsample.rsm_size,

@@ -71,6 +71,14 @@ pub(crate) struct PropagateConfig {
 }
 
 impl PropagateConfig {
+    /// Whether the steps run in flux form (propagate.wgsl, `propagate_flux`): six directions,
+    /// no bounces, the plain gather.
+    pub fn flux(&self) -> bool {
+        self.scheme == PropagationScheme::SixDirection && !self.bounces && !self.tiled
+    }
+}
+
+impl PropagateConfig {
     /// Bytes of one SH vector in the ping-pong volumes.
     pub fn vector_bytes(&self) -> u64 {
         if self.half {
@@ -87,14 +95,16 @@ pub(crate) struct Propagate {
     resolve: wgpu::ComputePipeline,
     /// Six directions with occlusion: packs the transmittance the steps read into `faces6`.
     pack_faces: Option<wgpu::ComputePipeline>,
-    /// `[a -> y, y -> b, b -> c, c -> b]`: the first step reads the injected volume `a` and
-    /// writes its result `y`, which every later step reads too (propagate.wgsl).
-    groups: [wgpu::BindGroup; 4],
+    /// SH form `[a -> y, y -> b, b -> c, c -> b]`: the first step reads the injected volume `a`
+    /// and writes its result `y`, which every later step reads too (propagate.wgsl); flux form
+    /// `[a -> b, b -> c, c -> b]`, the first step writing `y` besides.
+    groups: Vec<wgpu::BindGroup>,
     params: wgpu::Buffer,
     b: wgpu::Buffer,
     c: wgpu::Buffer,
     y: wgpu::Buffer,
     faces6: wgpu::Buffer,
+    placeholder: wgpu::Buffer,
     resolution: u32,
 }
 
@@ -136,6 +146,7 @@ impl Propagate {
                 util::storage_texture(10, VOLUME_FORMAT, d3),
                 util::storage(11, true),
                 util::storage(12, true),
+                util::storage(13, false),
             ],
         );
         let faces = match config.scheme {
@@ -157,11 +168,13 @@ impl Propagate {
             ];
             util::compute_pipeline_with(device, label, &module, entry, &layout, &constants)
         };
+        let flux = config.flux();
+        let step = if flux { "propagate_flux" } else { "propagate" };
         let steps = [
-            pipeline("lpv.propagate.first", "propagate", true, false),
-            pipeline("lpv.propagate.step", "propagate", false, false),
-            pipeline("lpv.propagate.last", "propagate", false, true),
-            pipeline("lpv.propagate.only", "propagate", true, true),
+            pipeline("lpv.propagate.first", step, true, false),
+            pipeline("lpv.propagate.step", step, false, false),
+            pipeline("lpv.propagate.last", step, false, true),
+            pipeline("lpv.propagate.only", step, true, true),
         ];
         let resolve = pipeline("lpv.propagate.resolve", "resolve", true, true);
         let packs_faces = config.occlusion && config.scheme == PropagationScheme::SixDirection;
@@ -175,22 +188,30 @@ impl Propagate {
         let params =
             util::uniform_buffer(device, "lpv.propagate.params", std::mem::size_of::<PropagateUniforms>() as u64);
         // A border of one zero cell on every side (propagate.wgsl, padded_index): never written.
-        let bytes = 3 * config.vector_bytes() * (resolution as u64 + 2).pow(3);
-        let buffer = |label: &str| {
+        // Three SH vectors per cell, or in flux form six directions' rgb fluxes between steps.
+        let per_cell = config.vector_bytes() * (resolution as u64 + 2).pow(3);
+        let buffer = |label: &str, records: u64| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: bytes,
+                size: records * per_cell,
                 usage: wgpu::BufferUsages::STORAGE,
                 mapped_at_creation: false,
             })
         };
-        let b = buffer("lpv.volume.b");
-        let c = buffer("lpv.volume.c");
-        let y = buffer("lpv.volume.first_step");
+        let between_steps = if flux { 6 } else { 3 };
+        let b = buffer("lpv.volume.b", between_steps);
+        let c = buffer("lpv.volume.c", between_steps);
+        let y = buffer("lpv.volume.first_step", 3);
+        let placeholder = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lpv.propagate.placeholder"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         // The first step's result is bound for reading in every group but the one that writes
         // it (a buffer may not be bound read-only and writable in one dispatch): that group
         // binds the other ping-pong volume there, which the first step does not read.
-        let group = |label: &str, src: &wgpu::Buffer, dst: &wgpu::Buffer, first: &wgpu::Buffer| {
+        let group = |label: &str, src: &wgpu::Buffer, dst: &wgpu::Buffer, first: &wgpu::Buffer, first_out| {
             util::bind_group(
                 device,
                 label,
@@ -209,16 +230,32 @@ impl Propagate {
                     (10, wgpu::BindingResource::TextureView(&volume[3])),
                     (11, a.as_entire_binding()),
                     (12, first.as_entire_binding()),
+                    (13, wgpu::Buffer::as_entire_binding(first_out)),
                 ],
             )
         };
-        let groups = [
-            group("lpv.propagate.a_to_y", a, &y, &c),
-            group("lpv.propagate.y_to_b", &y, &b, &y),
-            group("lpv.propagate.b_to_c", &b, &c, &y),
-            group("lpv.propagate.c_to_b", &c, &b, &y),
-        ];
-        Self { steps, resolve, pack_faces, groups, params, b, c, y, faces6, resolution }
+        let p = &placeholder;
+        let groups = if flux {
+            // The first step writes y and y's fluxes (into b); the others ping-pong fluxes.
+            vec![
+                group("lpv.propagate.a_to_b", a, &b, &c, &y),
+                group("lpv.propagate.b_to_c", &b, &c, &y, p),
+                group("lpv.propagate.c_to_b", &c, &b, &y, p),
+            ]
+        } else {
+            vec![
+                group("lpv.propagate.a_to_y", a, &y, &c, p),
+                group("lpv.propagate.y_to_b", &y, &b, &y, p),
+                group("lpv.propagate.b_to_c", &b, &c, &y, p),
+                group("lpv.propagate.c_to_b", &c, &b, &y, p),
+            ]
+        };
+        Self { steps, resolve, pack_faces, groups, params, b, c, y, faces6, placeholder, resolution }
+    }
+
+    /// Whether the steps run in flux form ([`PropagateConfig::flux`]).
+    pub fn flux(&self) -> bool {
+        self.groups.len() == 3
     }
 
     pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, scheme: PropagationScheme) {
@@ -250,9 +287,12 @@ impl Propagate {
                 (false, true) => &self.steps[2],
                 (true, true) => &self.steps[3],
             };
-            let group = match i {
-                0 => 0,
-                1 => 1,
+            // SH form: a -> y, y -> b, then b and c alternate; flux form: a -> b (and y), then
+            // b and c alternate.
+            let group = match (i, self.groups.len()) {
+                (0, _) => 0,
+                (_, 3) => 1 + (i as usize - 1) % 2,
+                (1, _) => 1,
                 _ => 2 + (i as usize - 2) % 2,
             };
             pass.set_pipeline(pipeline);
@@ -262,7 +302,7 @@ impl Propagate {
     }
 
     pub fn gpu_bytes(&self) -> u64 {
-        self.params.size() + self.b.size() + self.c.size() + self.y.size() + self.faces6.size()
+        [&self.params, &self.b, &self.c, &self.y, &self.faces6, &self.placeholder].iter().map(|b| b.size()).sum()
     }
 }
 
@@ -302,7 +342,7 @@ mod tests {
     fn workgroup_size_matches_wgsl() {
         let wgsl = include_str!("propagate.wgsl");
         let [x, y, z] = WORKGROUP;
-        assert_eq!(wgsl.matches(&format!("@workgroup_size({x}, {y}, {z})")).count(), 3);
+        assert_eq!(wgsl.matches(&format!("@workgroup_size({x}, {y}, {z})")).count(), 4);
         for (name, v) in [("TX", x), ("TY", y), ("TZ", z)] {
             assert!(wgsl.contains(&format!("const {name}: u32 = {v}u;")), "{name} is not {v}");
         }

@@ -64,6 +64,8 @@ struct PropagateParams {
 @group(0) @binding(11) var<storage, read> injected: array<vec4<f32>>;
 // y = P1 x, the first step's result, in the ping-pong format.
 @group(0) @binding(12) var<storage, read> first_step: array<vec2<u32>>;
+// Where the first step of propagate_flux writes y (a placeholder in every other step).
+@group(0) @binding(13) var<storage, read_write> first_step_out: array<vec2<u32>>;
 @group(0) @binding(4) var out_r: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(5) var out_g: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(6) var out_b: texture_storage_3d<rgba16float, write>;
@@ -118,13 +120,27 @@ fn load_first_step(i: u32) -> vec4<f32> {
     return vec4<f32>(unpack2x16float(h.x), unpack2x16float(h.y));
 }
 
+fn pack(v: vec4<f32>) -> vec2<u32> {
+    return vec2<u32>(pack2x16float(v.xy), pack2x16float(v.zw));
+}
+
 fn store(i: u32, v: vec4<f32>) {
     if HALF {
-        dst[i] = vec2<u32>(pack2x16float(v.xy), pack2x16float(v.zw));
+        dst[i] = pack(v);
     } else {
         let u = bitcast<vec4<u32>>(v);
         dst[2u * i] = u.xy;
         dst[2u * i + 1u] = u.zw;
+    }
+}
+
+fn store_first_step(i: u32, v: vec4<f32>) {
+    if HALF {
+        first_step_out[i] = pack(v);
+    } else {
+        let u = bitcast<vec4<u32>>(v);
+        first_step_out[2u * i] = u.xy;
+        first_step_out[2u * i + 1u] = u.zw;
     }
 }
 
@@ -323,6 +339,93 @@ fn propagate(
         store(po + padded, acc.g);
         store(po + 2u * padded, acc.b);
     }
+}
+
+// Six directions without bounces, the Gather kernel, in flux form: between steps the volume
+// holds what each cell sends along each of the six directions, `Omega I(d)` per channel
+// (`[direction k][(n + 2)^3]` rgb, the padded layout), instead of its SH vector. A cell then
+// reads from each neighbour the three values it needs, not the twelve it would project: a
+// third of the loads (on a CPU implementation every load of a thread-dependent address is a
+// gather, and they bound the step). The same sum as `propagate` (face table, transmittance,
+// Horner evaluation): the first step reads the injected SH vectors, writes y and y's fluxes;
+// each later step receives its neighbours' fluxes, re-emits them as lobes, adds y, and sends
+// the result's fluxes on; the last writes the sum.
+fn receive(acc: ptr<function, Rgb>, cell: vec3<i32>, k: u32, d: vec3<i32>, t: f32) {
+    var f = load(padded_index(cell - d) + k * padded_count());
+    if OCCLUSION {
+        f *= t;
+    }
+    let lobe = params.faces[k * 5u].lobe;
+    (*acc).r += lobe * f.x;
+    (*acc).g += lobe * f.y;
+    (*acc).b += lobe * f.z;
+}
+
+fn emit(po: u32, k: u32, sh: Rgb) {
+    let basis = params.faces[k * 5u].basis;
+    store(po + k * padded_count(), vec4<f32>(dot(sh.r, basis), dot(sh.g, basis), dot(sh.b, basis), 0.0));
+}
+
+@compute @workgroup_size(8, 4, 2)
+fn propagate_flux(@builtin(global_invocation_id) id: vec3<u32>) {
+    let n = params.grid.resolution;
+    if any(id >= vec3<u32>(n)) {
+        return;
+    }
+    let cell = vec3<i32>(id);
+    let count = params.grid.cell_count;
+    let o = grid_index(params.grid, cell);
+    let po = padded_index(cell);
+    let padded = padded_count();
+    let none = vec3<u32>(0u);
+    var acc = Rgb(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    if FIRST {
+        gather(&acc, cell, none, o, 0u, vec3<i32>(1, 0, 0), 1.0);
+        gather(&acc, cell, none, o, 1u, vec3<i32>(-1, 0, 0), 1.0);
+        gather(&acc, cell, none, o, 2u, vec3<i32>(0, 1, 0), 1.0);
+        gather(&acc, cell, none, o, 3u, vec3<i32>(0, -1, 0), 1.0);
+        gather(&acc, cell, none, o, 4u, vec3<i32>(0, 0, 1), 1.0);
+        gather(&acc, cell, none, o, 5u, vec3<i32>(0, 0, -1), 1.0);
+    } else {
+        var tx = vec2<f32>(1.0);
+        var ty = vec2<f32>(1.0);
+        var tz = vec2<f32>(1.0);
+        if OCCLUSION {
+            let p = faces6[o];
+            tx = unpack2x16unorm(p.x);
+            ty = unpack2x16unorm(p.y);
+            tz = unpack2x16unorm(p.z);
+        }
+        receive(&acc, cell, 0u, vec3<i32>(1, 0, 0), tx.x);
+        receive(&acc, cell, 1u, vec3<i32>(-1, 0, 0), tx.y);
+        receive(&acc, cell, 2u, vec3<i32>(0, 1, 0), ty.x);
+        receive(&acc, cell, 3u, vec3<i32>(0, -1, 0), ty.y);
+        receive(&acc, cell, 4u, vec3<i32>(0, 0, 1), tz.x);
+        receive(&acc, cell, 5u, vec3<i32>(0, 0, -1), tz.y);
+        // t(j+1) = y + P t(j)
+        acc.r += load_first_step(po);
+        acc.g += load_first_step(po + padded);
+        acc.b += load_first_step(po + 2u * padded);
+    }
+    if LAST {
+        let sum = Rgb(injected[o] + acc.r, injected[o + count] + acc.g, injected[o + 2u * count] + acc.b);
+        accum[o] = sum.r;
+        accum[o + count] = sum.g;
+        accum[o + 2u * count] = sum.b;
+        resolve_into_textures(id, sum);
+        return;
+    }
+    if FIRST {
+        store_first_step(po, acc.r);
+        store_first_step(po + padded, acc.g);
+        store_first_step(po + 2u * padded, acc.b);
+    }
+    emit(po, 0u, acc);
+    emit(po, 1u, acc);
+    emit(po, 2u, acc);
+    emit(po, 3u, acc);
+    emit(po, 4u, acc);
+    emit(po, 5u, acc);
 }
 
 // No propagation steps: the injected volume is the sum (pipeline with FIRST and LAST).
