@@ -171,6 +171,9 @@ fn settings_json(s: &lpv::Settings) -> serde_json::Value {
         "multiple_bounces": s.multiple_bounces,
         "normal_shift_cells": s.normal_shift_cells,
         "light_shift_cells": s.light_shift_cells,
+        "half_precision_propagation": s.half_precision_propagation,
+        "propagation_kernel": format!("{:?}", s.propagation_kernel).to_lowercase(),
+        "geometry_camera_downsample": s.geometry_camera_downsample,
     })
 }
 
