@@ -34,8 +34,6 @@ struct Vpl {
 @group(0) @binding(8) var in_normal: texture_2d<f32>;
 @group(0) @binding(9) var in_flux: texture_2d<f32>;
 
-var<private> cands: array<Vpl, 4>;
-
 fn vpl_none() -> Vpl {
     return Vpl(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
 }
@@ -45,42 +43,55 @@ fn vpl_inside(v: Vpl) -> bool {
         && grid_contains(params.grid, grid_cell_of(params.grid, v.pos));
 }
 
-// See reference::merge_vpls for what is kept and why.
-fn merge(count: u32) -> Vpl {
-    var best = -1;
-    var best_lum = 0.0;
-    for (var i = 0u; i < count; i++) {
-        if vpl_inside(cands[i]) {
-            let l = dot(cands[i].flux, LUMINANCE);
-            if best < 0 || l > best_lum {
-                best = i32(i);
-                best_lum = l;
-            }
+// The brightest candidate inside the grid so far (the first of equals).
+struct Brightest {
+    vpl: Vpl,
+    lum: f32,
+    found: bool,
+}
+
+fn brighter(m: Brightest, v: Vpl) -> Brightest {
+    if vpl_inside(v) {
+        let l = dot(v.flux, LUMINANCE);
+        if !m.found || l > m.lum {
+            return Brightest(v, l, true);
         }
     }
-    if best < 0 {
+    return m;
+}
+
+struct Sums {
+    flux: vec3<f32>,
+    normal: vec3<f32>,
+    pos: vec3<f32>,
+    w_all: f32,
+    w_cell: f32,
+}
+
+fn add(s: Sums, v: Vpl, cell: vec3<i32>) -> Sums {
+    if !vpl_inside(v) {
+        return s;
+    }
+    let w = dot(v.flux, LUMINANCE);
+    var r = Sums(s.flux + v.flux, s.normal + v.normal * w, s.pos, s.w_all + w, s.w_cell);
+    if all(grid_cell_of(params.grid, v.pos) == cell) {
+        r.pos += v.pos * w;
+        r.w_cell += w;
+    }
+    return r;
+}
+
+// See reference::merge_vpls for what is kept and why. Four candidates, written out (a
+// candidate without flux counts for nothing).
+fn merge(a: Vpl, b: Vpl, c: Vpl, d: Vpl) -> Vpl {
+    let m = brighter(brighter(brighter(brighter(Brightest(vpl_none(), 0.0, false), a), b), c), d);
+    if !m.found {
         return vpl_none();
     }
-    let cell = grid_cell_of(params.grid, cands[best].pos);
-    var flux = vec3<f32>(0.0);
-    var normal = vec3<f32>(0.0);
-    var pos = vec3<f32>(0.0);
-    var w_all = 0.0;
-    var w_cell = 0.0;
-    for (var i = 0u; i < count; i++) {
-        let v = cands[i];
-        if vpl_inside(v) {
-            let w = dot(v.flux, LUMINANCE);
-            flux += v.flux;
-            normal += v.normal * w;
-            w_all += w;
-            if all(grid_cell_of(params.grid, v.pos) == cell) {
-                pos += v.pos * w;
-                w_cell += w;
-            }
-        }
-    }
-    return Vpl(pos / w_cell, normal / w_all, flux);
+    let cell = grid_cell_of(params.grid, m.vpl.pos);
+    let zero = vec3<f32>(0.0);
+    let s = add(add(add(add(Sums(zero, zero, zero, 0.0, 0.0), a, cell), b, cell), c, cell), d, cell);
+    return Vpl(s.pos / s.w_cell, s.normal / s.w_all, s.flux);
 }
 
 fn store(xy: vec2<u32>, v: Vpl) {
@@ -113,13 +124,20 @@ fn from_rsm(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let size = textureDimensions(rsm_flux);
-    let b = params.block;
-    for (var dy = 0u; dy < b; dy++) {
-        for (var dx = 0u; dx < b; dx++) {
-            cands[dy * b + dx] = surfel(id.xy * b + vec2<u32>(dx, dy), size);
-        }
+    if params.block == 1u {
+        store(id.xy, merge(surfel(id.xy, size), vpl_none(), vpl_none(), vpl_none()));
+        return;
     }
-    store(id.xy, merge(b * b));
+    let o = id.xy * 2u;
+    let a = surfel(o, size);
+    let b = surfel(o + vec2<u32>(1u, 0u), size);
+    let c = surfel(o + vec2<u32>(0u, 1u), size);
+    let d = surfel(o + vec2<u32>(1u, 1u), size);
+    store(id.xy, merge(a, b, c, d));
+}
+
+fn vpl_at(xy: vec2<u32>) -> Vpl {
+    return Vpl(textureLoad(in_pos, xy, 0).xyz, textureLoad(in_normal, xy, 0).xyz, textureLoad(in_flux, xy, 0).rgb);
 }
 
 @compute @workgroup_size(8, 8, 1)
@@ -128,11 +146,6 @@ fn from_vpl(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id.xy >= out_size) {
         return;
     }
-    for (var dy = 0u; dy < 2u; dy++) {
-        for (var dx = 0u; dx < 2u; dx++) {
-            let xy = id.xy * 2u + vec2<u32>(dx, dy);
-            cands[dy * 2u + dx] = Vpl(textureLoad(in_pos, xy, 0).xyz, textureLoad(in_normal, xy, 0).xyz, textureLoad(in_flux, xy, 0).rgb);
-        }
-    }
-    store(id.xy, merge(4u));
+    let o = id.xy * 2u;
+    store(id.xy, merge(vpl_at(o), vpl_at(o + vec2<u32>(1u, 0u)), vpl_at(o + vec2<u32>(0u, 1u)), vpl_at(o + vec2<u32>(1u, 1u))));
 }
