@@ -69,6 +69,8 @@ pub(crate) enum AlbedoFrom {
     Texel,
     /// The texel is albedo times this irradiance where the light reaches, zero elsewhere (an RSM).
     LitTexel(glam::Vec3),
+    /// No albedo is needed (nothing reads it without multiple bounces): the texel is not read.
+    Unused,
 }
 
 /// The geometry volume of one set of sources (the bound RSMs and the G-buffer).
@@ -215,7 +217,7 @@ impl Geometry {
             let (albedo_mode, albedo_scale) = match *albedo {
                 AlbedoFrom::Texel => (1, [1.0; 4]),
                 AlbedoFrom::LitTexel(e) if e.min_element() > 0.0 => (2, (1.0 / e).extend(0.0).to_array()),
-                AlbedoFrom::LitTexel(_) => (0, [0.0; 4]),
+                AlbedoFrom::LitTexel(_) | AlbedoFrom::Unused => (0, [0.0; 4]),
             };
             let u = GeometryInjectUniforms {
                 grid,

@@ -133,12 +133,14 @@ fn surfel_sums(block: vec2<u32>, size: vec2<u32>) -> SurfelSums {
     let weight = min(area / (g.cell_size * g.cell_size), SATURATING_WEIGHT);
     let b = sh6_project_abs_cosine(n);
     var albedo = vec4<f32>(0.0);
-    let texel = textureLoad(albedo_texels, xy, 0).rgb;
     let mode = inject_params.albedo_mode;
-    if mode == 1u || (mode == 2u && max(texel.x, max(texel.y, texel.z)) > 0.0) {
-        // An albedo is at most 1, which bounds the sums like the blocking's (sqrt(pi) >= 1).
-        let rho = clamp(texel * inject_params.albedo_scale.rgb, vec3<f32>(0.0), vec3<f32>(1.0));
-        albedo = vec4<f32>(rho * weight, weight);
+    if mode != 0u {
+        let texel = textureLoad(albedo_texels, xy, 0).rgb;
+        if mode == 1u || max(texel.x, max(texel.y, texel.z)) > 0.0 {
+            // An albedo is at most 1, which bounds the sums like the blocking's (sqrt(pi) >= 1).
+            let rho = clamp(texel * inject_params.albedo_scale.rgb, vec3<f32>(0.0), vec3<f32>(1.0));
+            albedo = vec4<f32>(rho * weight, weight);
+        }
     }
     return SurfelSums(k, Sh6(b.a * weight, b.b * weight), albedo);
 }

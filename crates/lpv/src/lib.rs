@@ -212,7 +212,7 @@ impl LpvBindings {
 
     /// The geometry volume, `[source][cell][6]` i32 (sources: the RSMs, then the G-buffer;
     /// `(n + 1)^3` cells each) followed by the albedo volume, `[cell][4]` i32
-    /// (`sum albedo A, sum A` over all sources), when [`Settings::geometry_volume`] is on. Fixed
+    /// (`sum albedo A, sum A` over all sources; zero without [`Settings::multiple_bounces`], which alone reads it), when [`Settings::geometry_volume`] is on. Fixed
     /// point in units of [`LpvBindings::geometry_volume_unit`] cell cross-sections.
     pub fn geometry_volume(&self) -> Option<&wgpu::Buffer> {
         self.geometry.as_ref().map(|g| g.volume())
@@ -436,11 +436,14 @@ impl Lpv {
         self.inject.prepare(queue, grid);
         self.propagate.prepare(queue, grid, self.settings.propagation);
         if let Some(g) = &bindings.geometry {
+            // Only multiple bounces read the albedo volume: without them no source reads albedo.
+            let bounces = self.settings.multiple_bounces;
+            let albedo = |a| if bounces { a } else { geometry::AlbedoFrom::Unused };
             let frames: Vec<(Mat4, geometry::AlbedoFrom)> = frame
                 .rsms
                 .iter()
-                .map(|r| (r.world_from_light_clip, geometry::AlbedoFrom::LitTexel(r.irradiance)))
-                .chain([(frame.world_from_clip, geometry::AlbedoFrom::Texel)])
+                .map(|r| (r.world_from_light_clip, albedo(geometry::AlbedoFrom::LitTexel(r.irradiance))))
+                .chain([(frame.world_from_clip, albedo(geometry::AlbedoFrom::Texel))])
                 .collect();
             self.geometry.prepare(queue, g, grid, &frames);
         }

@@ -768,6 +768,8 @@ fn geometry_scene(seed: u64, camera: (u32, u32), downsample: u32) -> GeometrySce
         iterations: 0,
         injection_resolution: 16,
         geometry_volume: true,
+        // The albedo volume is filled for multiple bounces only.
+        multiple_bounces: true,
         geometry_camera_downsample: downsample,
         ..Settings::preset(Preset::Paper)
     };
