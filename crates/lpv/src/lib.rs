@@ -434,7 +434,7 @@ impl Lpv {
             self.downsample.prepare_rsm(queue, b, grid, f, shift);
         }
         self.inject.prepare(queue, grid);
-        self.propagate.prepare(queue, grid, self.settings.propagation);
+        self.propagate.prepare(queue, grid);
         if let Some(g) = &bindings.geometry {
             // Only multiple bounces read the albedo volume: without them no source reads albedo.
             let bounces = self.settings.multiple_bounces;

@@ -105,6 +105,8 @@ pub(crate) struct Propagate {
     y: wgpu::Buffer,
     faces6: wgpu::Buffer,
     placeholder: wgpu::Buffer,
+    /// The steps run in flux form ([`PropagateConfig::flux`]).
+    flux: bool,
     resolution: u32,
 }
 
@@ -185,8 +187,17 @@ impl Propagate {
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
-        let params =
-            util::uniform_buffer(device, "lpv.propagate.params", std::mem::size_of::<PropagateUniforms>() as u64);
+        // The face table depends on the scheme alone: written once; `prepare` writes the grid.
+        let params = {
+            use wgpu::util::DeviceExt;
+            let (faces, back) = face_table(config.scheme);
+            let grid: GridUniform = bytemuck::Zeroable::zeroed();
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("lpv.propagate.params"),
+                contents: bytemuck::bytes_of(&PropagateUniforms { grid, faces, back }),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            })
+        };
         // A border of one zero cell on every side (propagate.wgsl, padded_index): never written.
         // Three SH vectors per cell, or in flux form six directions' rgb fluxes between steps.
         let per_cell = config.vector_bytes() * (resolution as u64 + 2).pow(3);
@@ -250,17 +261,21 @@ impl Propagate {
                 group("lpv.propagate.c_to_b", &c, &b, &y, p),
             ]
         };
-        Self { steps, resolve, pack_faces, groups, params, b, c, y, faces6, placeholder, resolution }
+        Self { steps, resolve, pack_faces, groups, params, b, c, y, faces6, placeholder, flux, resolution }
     }
 
     /// Whether the steps run in flux form ([`PropagateConfig::flux`]).
     pub fn flux(&self) -> bool {
-        self.groups.len() == 3
+        self.flux
     }
 
-    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, scheme: PropagationScheme) {
-        let (faces, back) = face_table(scheme);
-        queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&PropagateUniforms { grid, faces, back }));
+    /// This frame's placement (the face table was written at creation).
+    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform) {
+        queue.write_buffer(
+            &self.params,
+            std::mem::offset_of!(PropagateUniforms, grid) as u64,
+            bytemuck::bytes_of(&grid),
+        );
     }
 
     /// `iterations` steps, the last resolving into the textures (with none, the injected volume
@@ -289,11 +304,11 @@ impl Propagate {
             };
             // SH form: a -> y, y -> b, then b and c alternate; flux form: a -> b (and y), then
             // b and c alternate.
-            let group = match (i, self.groups.len()) {
+            let group = match (i, self.flux) {
                 (0, _) => 0,
-                (_, 3) => 1 + (i as usize - 1) % 2,
-                (1, _) => 1,
-                _ => 2 + (i as usize - 2) % 2,
+                (_, true) => 1 + (i as usize - 1) % 2,
+                (1, false) => 1,
+                (_, false) => 2 + (i as usize - 2) % 2,
             };
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &self.groups[group], &[]);

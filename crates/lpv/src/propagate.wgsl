@@ -150,6 +150,40 @@ struct Rgb {
     b: vec4<f32>,
 }
 
+// The straight-through transmittance of a cell's six faces (six directions with occlusion),
+// minus and plus side per axis; 1 everywhere otherwise.
+struct Straight {
+    x: vec2<f32>,
+    y: vec2<f32>,
+    z: vec2<f32>,
+}
+
+fn straight_transmittance(o: u32) -> Straight {
+    if OCCLUSION && FACES == 1u {
+        let p = faces6[o];
+        return Straight(unpack2x16unorm(p.x), unpack2x16unorm(p.y), unpack2x16unorm(p.z));
+    }
+    return Straight(vec2<f32>(1.0), vec2<f32>(1.0), vec2<f32>(1.0));
+}
+
+// t(j+1) = y + P t(j): adds y (the first step's result at padded index po) to P t(j).
+fn add_first_step(acc: ptr<function, Rgb>, po: u32) {
+    let padded = padded_count();
+    (*acc).r += load_first_step(po);
+    (*acc).g += load_first_step(po + padded);
+    (*acc).b += load_first_step(po + 2u * padded);
+}
+
+// The last step: the sum x + t(I) into `accum` and the textures.
+fn write_sum(id: vec3<u32>, o: u32, t: Rgb) {
+    let count = params.grid.cell_count;
+    let sum = Rgb(injected[o] + t.r, injected[o + count] + t.g, injected[o + 2u * count] + t.b);
+    accum[o] = sum.r;
+    accum[o + count] = sum.g;
+    accum[o + 2u * count] = sum.b;
+    resolve_into_textures(id, sum);
+}
+
 // Threads per workgroup along x, y, z (WORKGROUP in propagate.rs), and the tile of source
 // cells they share: theirs and a halo of one cell on every side.
 const TX: u32 = 8u;
@@ -290,17 +324,11 @@ fn propagate(
     let lt = local + vec3<u32>(1u);
     let o = grid_index(params.grid, cell);
     var acc = Rgb(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
-    // Six directions: the straight-through transmittance of the cell's faces, minus and plus
-    // side per axis (all 1 without occlusion or with five faces, which read their own).
-    var tx = vec2<f32>(1.0);
-    var ty = vec2<f32>(1.0);
-    var tz = vec2<f32>(1.0);
-    if OCCLUSION && FACES == 1u {
-        let p = faces6[o];
-        tx = unpack2x16unorm(p.x);
-        ty = unpack2x16unorm(p.y);
-        tz = unpack2x16unorm(p.z);
-    }
+    // Five faces read their own transmittances.
+    let t = straight_transmittance(o);
+    let tx = t.x;
+    let ty = t.y;
+    let tz = t.z;
     // The source at cell - d sends through the face on the minus side of d's axis when d
     // points along +axis.
     gather(&acc, cell, lt, o, 0u, vec3<i32>(1, 0, 0), tx.x);
@@ -323,17 +351,10 @@ fn propagate(
     let po = padded_index(cell);
     let padded = padded_count();
     if !FIRST {
-        // t(j+1) = y + P t(j)
-        acc.r += load_first_step(po);
-        acc.g += load_first_step(po + padded);
-        acc.b += load_first_step(po + 2u * padded);
+        add_first_step(&acc, po);
     }
     if LAST {
-        let sum = Rgb(injected[o] + acc.r, injected[o + count] + acc.g, injected[o + 2u * count] + acc.b);
-        accum[o] = sum.r;
-        accum[o + count] = sum.g;
-        accum[o + 2u * count] = sum.b;
-        resolve_into_textures(id, sum);
+        write_sum(id, o, acc);
     } else {
         store(po, acc.r);
         store(po + padded, acc.g);
@@ -373,7 +394,6 @@ fn propagate_flux(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let cell = vec3<i32>(id);
-    let count = params.grid.cell_count;
     let o = grid_index(params.grid, cell);
     let po = padded_index(cell);
     let padded = padded_count();
@@ -387,32 +407,20 @@ fn propagate_flux(@builtin(global_invocation_id) id: vec3<u32>) {
         gather(&acc, cell, none, o, 4u, vec3<i32>(0, 0, 1), 1.0);
         gather(&acc, cell, none, o, 5u, vec3<i32>(0, 0, -1), 1.0);
     } else {
-        var tx = vec2<f32>(1.0);
-        var ty = vec2<f32>(1.0);
-        var tz = vec2<f32>(1.0);
-        if OCCLUSION {
-            let p = faces6[o];
-            tx = unpack2x16unorm(p.x);
-            ty = unpack2x16unorm(p.y);
-            tz = unpack2x16unorm(p.z);
-        }
+        let t = straight_transmittance(o);
+        let tx = t.x;
+        let ty = t.y;
+        let tz = t.z;
         receive(&acc, cell, 0u, vec3<i32>(1, 0, 0), tx.x);
         receive(&acc, cell, 1u, vec3<i32>(-1, 0, 0), tx.y);
         receive(&acc, cell, 2u, vec3<i32>(0, 1, 0), ty.x);
         receive(&acc, cell, 3u, vec3<i32>(0, -1, 0), ty.y);
         receive(&acc, cell, 4u, vec3<i32>(0, 0, 1), tz.x);
         receive(&acc, cell, 5u, vec3<i32>(0, 0, -1), tz.y);
-        // t(j+1) = y + P t(j)
-        acc.r += load_first_step(po);
-        acc.g += load_first_step(po + padded);
-        acc.b += load_first_step(po + 2u * padded);
+        add_first_step(&acc, po);
     }
     if LAST {
-        let sum = Rgb(injected[o] + acc.r, injected[o + count] + acc.g, injected[o + 2u * count] + acc.b);
-        accum[o] = sum.r;
-        accum[o + count] = sum.g;
-        accum[o + 2u * count] = sum.b;
-        resolve_into_textures(id, sum);
+        write_sum(id, o, acc);
         return;
     }
     if FIRST {
@@ -435,13 +443,8 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id >= vec3<u32>(n)) {
         return;
     }
-    let o = grid_index(params.grid, vec3<i32>(id));
-    let count = params.grid.cell_count;
-    let sum = Rgb(injected[o], injected[o + count], injected[o + 2u * count]);
-    accum[o] = sum.r;
-    accum[o + count] = sum.g;
-    accum[o + 2u * count] = sum.b;
-    resolve_into_textures(id, sum);
+    let zero = vec4<f32>(0.0);
+    write_sum(id, grid_index(params.grid, vec3<i32>(id)), Rgb(zero, zero, zero));
 }
 
 // Six-direction occlusion: the straight-through transmittance (slot 0) of each cell's six

@@ -8,7 +8,7 @@
 //! let floor_s = roof.time_s(bytes, flops);
 //! ```
 
-use crate::timing::median;
+use crate::timing::{median, GpuTimer};
 
 /// What the adapter sustains.
 #[derive(Clone, Debug, PartialEq)]
@@ -35,7 +35,7 @@ impl Roofline {
     /// How the numbers were measured, in one line (for reports).
     pub fn method(&self) -> String {
         format!(
-            "streaming vec4<f32> copy of {:.0} MiB per dispatch (read + written), and {} flops per dispatch of \
+            "streaming vec4<f32> copy of {:.0} MiB per dispatch (read + written; {COPY_PAIRS} buffer pairs in turn), and {} flops per dispatch of \
              {FMA_CHAINS} independent vec4 FMA chains x {FMA_ITERATIONS} iterations per thread; median of {} \
              dispatches each, timestamp queries",
             self.copy_bytes as f64 / (1 << 20) as f64,
@@ -57,9 +57,13 @@ pub enum RooflineError {
     NoTime { kernel: &'static str },
 }
 
-/// Bytes of each copy buffer: much larger than any GPU's last-level cache (tens of MiB) and a
-/// CPU's, so the copy streams from memory.
+/// Bytes of each copy buffer: much larger than any GPU's last-level cache (tens of MiB).
 pub const COPY_BUFFER_BYTES: u64 = 128 << 20;
+/// Source and destination pairs the timed copies take in turn: between two uses of a pair the
+/// others move `2 (COPY_PAIRS - 1)` buffers, 512 MiB, more than a CPU's last-level cache
+/// (lavapipe runs on the CPU; this machine reports 480 MiB of L3), so no copy finds its data
+/// cached by the one before.
+const COPY_PAIRS: u32 = 3;
 /// vec4<f32> elements per copy thread (`COPY_PER_THREAD` in roofline.wgsl).
 const COPY_PER_THREAD: u32 = 4;
 /// Threads per workgroup of both kernels (`@workgroup_size` in roofline.wgsl).
@@ -89,7 +93,6 @@ pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Roofline, R
         return Err(RooflineError::NoTimestamps);
     }
     let k = Kernels::new(device);
-    let period_ns = queue.get_timestamp_period() as f64;
 
     let limits = device.limits();
     let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
@@ -100,7 +103,7 @@ pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Roofline, R
         return Err(RooflineError::BufferLimit { max, min: unit });
     }
     let copy = k.copy_run(device, bytes);
-    let copy_s = k.time(device, queue, period_ns, |pass| copy.dispatch(pass))?;
+    let copy_s = k.time(device, queue, &copy)?;
     if copy_s <= 0.0 {
         return Err(RooflineError::NoTime { kernel: "copy" });
     }
@@ -109,12 +112,12 @@ pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Roofline, R
     // Size the FMA dispatch from a small one, so that it takes about FMA_TARGET_S.
     let mut groups = 16;
     let probe = k.fma_run(device, queue, groups);
-    let probe_s = k.time(device, queue, period_ns, |pass| probe.dispatch(pass))?;
+    let probe_s = k.time(device, queue, &probe)?;
     if probe_s > 0.0 {
         groups = ((groups as f64 * FMA_TARGET_S / probe_s) as u32).clamp(groups, FMA_MAX_WORKGROUPS);
     }
     let fma = k.fma_run(device, queue, groups);
-    let fma_s = k.time(device, queue, period_ns, |pass| fma.dispatch(pass))?;
+    let fma_s = k.time(device, queue, &fma)?;
     if fma_s <= 0.0 {
         return Err(RooflineError::NoTime { kernel: "FMA" });
     }
@@ -135,10 +138,10 @@ struct Kernels {
     fma_layout: wgpu::BindGroupLayout,
 }
 
-/// One sized dispatch of a kernel and its bind group.
+/// One sized dispatch of a kernel and its bind groups (taken in turn by successive dispatches).
 struct Run<'a> {
     pipeline: &'a wgpu::ComputePipeline,
-    group: wgpu::BindGroup,
+    groups: Vec<wgpu::BindGroup>,
     workgroups: u32,
     /// The buffers (the FMA output first), for the tests to read back; the bind group keeps
     /// them alive otherwise.
@@ -147,9 +150,10 @@ struct Run<'a> {
 }
 
 impl Run<'_> {
-    fn dispatch(&self, pass: &mut wgpu::ComputePass) {
+    /// The `i`-th dispatch.
+    fn dispatch(&self, pass: &mut wgpu::ComputePass, i: usize) {
         pass.set_pipeline(self.pipeline);
-        pass.set_bind_group(0, &self.group, &[]);
+        pass.set_bind_group(0, &self.groups[i % self.groups.len()], &[]);
         pass.dispatch_workgroups(self.workgroups, 1, 1);
     }
 }
@@ -168,19 +172,7 @@ impl Kernels {
         let fma_layout =
             crate::util::layout(device, "lpv.roofline.fma", &[crate::util::uniform(2), crate::util::storage(3, false)]);
         let pipeline = |label: &str, entry: &str, layout: &wgpu::BindGroupLayout, constants: &[(&str, f64)]| {
-            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(label),
-                bind_group_layouts: &[Some(layout)],
-                immediate_size: 0,
-            });
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(label),
-                layout: Some(&pl),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
-                cache: None,
-            })
+            crate::util::compute_pipeline_with(device, label, &module, entry, layout, constants)
         };
         let copy = pipeline("lpv.roofline.copy", "copy", &copy_layout, &[("COPY_PER_THREAD", COPY_PER_THREAD as f64)]);
         let fma = pipeline("lpv.roofline.fma", "fma_loop", &fma_layout, &[("FMA_ITERATIONS", FMA_ITERATIONS as f64)]);
@@ -196,15 +188,20 @@ impl Kernels {
                 mapped_at_creation: false,
             })
         };
-        let (src, dst) = (buffer("lpv.roofline.src"), buffer("lpv.roofline.dst"));
-        let group = crate::util::bind_group(
-            device,
-            "lpv.roofline.copy",
-            &self.copy_layout,
-            &[(0, src.as_entire_binding()), (1, dst.as_entire_binding())],
-        );
+        let buffers: Vec<wgpu::Buffer> = (0..2 * COPY_PAIRS).map(|_| buffer("lpv.roofline.copy")).collect();
+        let groups = buffers
+            .chunks_exact(2)
+            .map(|pair| {
+                crate::util::bind_group(
+                    device,
+                    "lpv.roofline.copy",
+                    &self.copy_layout,
+                    &[(0, pair[0].as_entire_binding()), (1, pair[1].as_entire_binding())],
+                )
+            })
+            .collect();
         let workgroups = (bytes / (16 * (WORKGROUP * COPY_PER_THREAD) as u64)) as u32;
-        Run { pipeline: &self.copy, group, workgroups, buffers: vec![src, dst] }
+        Run { pipeline: &self.copy, groups, workgroups, buffers }
     }
 
     fn fma_run(&self, device: &wgpu::Device, queue: &wgpu::Queue, workgroups: u32) -> Run<'_> {
@@ -224,77 +221,35 @@ impl Kernels {
             &self.fma_layout,
             &[(2, params.as_entire_binding()), (3, out.as_entire_binding())],
         );
-        Run { pipeline: &self.fma, group, workgroups, buffers: vec![out, params] }
+        Run { pipeline: &self.fma, groups: vec![group], workgroups, buffers: vec![out, params] }
     }
 
-    /// Median GPU time (s) of `SAMPLES` dispatches after one warm-up, each its own timed pass.
-    fn time(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        period_ns: f64,
-        dispatch: impl Fn(&mut wgpu::ComputePass),
-    ) -> Result<f64, RooflineError> {
-        let count = 2 * SAMPLES;
-        let queries = device.create_query_set(&wgpu::QuerySetDescriptor {
-            label: Some("lpv.roofline.queries"),
-            ty: wgpu::QueryType::Timestamp,
-            count,
-        });
-        let bytes = count as u64 * wgpu::QUERY_SIZE as u64;
-        let resolve = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lpv.roofline.resolve"),
-            size: bytes,
-            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lpv.roofline.readback"),
-            size: bytes,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+    /// Median GPU time (s) of `SAMPLES` dispatches after one untimed warm-up of each bind
+    /// group, each dispatch its own timed pass.
+    fn time(&self, device: &wgpu::Device, queue: &wgpu::Queue, run: &Run) -> Result<f64, RooflineError> {
+        let mut timer = GpuTimer::new(device, queue, SAMPLES).ok_or(RooflineError::NoTimestamps)?;
+        timer.begin_frame();
         let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("lpv.roofline") });
-        {
+        for i in 0..run.groups.len() {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("lpv.roofline.warm_up"),
                 timestamp_writes: None,
             });
-            dispatch(&mut pass);
+            run.dispatch(&mut pass, i);
         }
-        for i in 0..SAMPLES {
+        for i in 0..SAMPLES as usize {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("lpv.roofline"),
-                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
-                    query_set: &queries,
-                    beginning_of_pass_write_index: Some(2 * i),
-                    end_of_pass_write_index: Some(2 * i + 1),
-                }),
+                timestamp_writes: timer.compute("lpv.roofline"),
             });
-            dispatch(&mut pass);
+            run.dispatch(&mut pass, i);
         }
-        enc.resolve_query_set(&queries, 0..count, &resolve, 0);
-        enc.copy_buffer_to_buffer(&resolve, 0, &readback, 0, bytes);
+        timer.resolve(&mut enc);
         queue.submit([enc.finish()]);
-        let ticks: Vec<u64> = bytemuck::cast_slice(&read_back(device, &readback)?).to_vec();
-        let mut s: Vec<f64> =
-            ticks.chunks_exact(2).map(|t| t[1].saturating_sub(t[0]) as f64 * period_ns * 1e-9).collect();
+        let frame = timer.finish().map_err(|_| RooflineError::Readback)?.pop().ok_or(RooflineError::Readback)?;
+        let mut s: Vec<f64> = frame.spans.iter().map(|span| span.ms * 1e-3).collect();
         Ok(median(&mut s))
     }
-}
-
-/// Wait for the GPU and copy a `MAP_READ` buffer out.
-fn read_back(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>, RooflineError> {
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    let _ = device.poll(wgpu::PollType::wait_indefinitely());
-    rx.recv().map_err(|_| RooflineError::Readback)?.map_err(|_| RooflineError::Readback)?;
-    let data = slice.get_mapped_range().map_err(|_| RooflineError::Readback)?.to_vec();
-    buffer.unmap();
-    Ok(data)
 }
 
 #[cfg(test)]
@@ -343,7 +298,7 @@ mod tests {
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            run.dispatch(&mut pass);
+            run.dispatch(&mut pass, 0);
         }
         ctx.queue.submit([enc.finish()]);
         let out: Vec<f32> = bytemuck::cast_slice(&ctx.read_buffer(&run.buffers[0]).unwrap()).to_vec();

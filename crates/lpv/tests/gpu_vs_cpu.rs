@@ -327,22 +327,10 @@ fn propagation_tolerance(iterations: u32, half: bool) -> f64 {
     }
 }
 
-/// Propagates `input` on the GPU (through `transmittance` when given) and returns the volume.
-fn propagate_on_gpu(
-    ctx: &GpuContext,
-    input: &ShGrid,
-    iterations: u32,
-    propagation: lpv::PropagationScheme,
-    occlusion: Option<reference::geometry::Occlusion>,
-    half: bool,
-    kernel: lpv::PropagationKernel,
-) -> Lpv {
-    propagate_on_gpu_in(ctx, placement_n(input.resolution), input, iterations, propagation, occlusion, half, kernel)
-}
-
-/// [`propagate_on_gpu`] in a volume placed at `grid`.
+/// Propagates `input` on the GPU in a volume placed at `grid` (through `transmittance` when
+/// given) and returns the volume.
 #[allow(clippy::too_many_arguments)]
-fn propagate_on_gpu_in(
+fn propagate_on_gpu(
     ctx: &GpuContext,
     grid: GridPlacement,
     input: &ShGrid,
@@ -426,7 +414,7 @@ fn propagation_matches_cpu_at(
     // Odd, so that both ping-pong directions run and the last writes the second buffer.
     let iterations = 5;
     let want = reference::propagate_with(&input, iterations, propagation);
-    let lpv = propagate_on_gpu(&ctx, &input, iterations, propagation, None, half, kernel);
+    let lpv = propagate_on_gpu(&ctx, placement_n(n), &input, iterations, propagation, None, half, kernel);
 
     let tol = propagation_tolerance(iterations, half);
     let what = format!("accumulation, {kernel:?}, half precision {half}");
@@ -468,7 +456,7 @@ fn resolved_volume_is_the_same_at_1_cm_and_10_m_cells() {
                 .collect();
             let injected = reference::inject(&vpls, &grid);
             let six = lpv::PropagationScheme::SixDirection;
-            let lpv = propagate_on_gpu_in(&ctx, grid, &injected, 16, six, None, true, lpv::PropagationKernel::Auto);
+            let lpv = propagate_on_gpu(&ctx, grid, &injected, 16, six, None, true, lpv::PropagationKernel::Auto);
             read_volume(&ctx, &lpv)
         })
         .collect();
@@ -971,7 +959,7 @@ fn occluded_propagation_matches_cpu_with(bounces: bool) {
             reference::geometry::Occlusion { transmittance: &t, albedo: if bounces { Some(&albedo) } else { None } };
         let iterations = 5;
         let want = reference::geometry::propagate_occluded(&input, iterations, scheme, Some(occlusion));
-        let lpv = propagate_on_gpu(&ctx, &input, iterations, scheme, Some(occlusion), half, kernel);
+        let lpv = propagate_on_gpu(&ctx, placement_n(n), &input, iterations, scheme, Some(occlusion), half, kernel);
         let label = format!("{scheme:?} occluded accumulation, bounces {bounces}, {kernel:?}, half {half}");
         let tol = propagation_tolerance(iterations, half);
         compare_grid(&f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap()), &want, tol, &label);
