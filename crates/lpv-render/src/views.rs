@@ -41,6 +41,23 @@ pub fn fit_light_view(direction: Vec3, cover: &[Vec3], casters: &[Vec3], resolut
     fit_light_view_snapped(direction, cover, casters, resolution, None)
 }
 
+/// The light view's up vector for a light travelling along unit `d`: `+z` turned by the
+/// shortest rotation from straight down (`-y`) to `d`. It turns continuously with `d`
+/// everywhere but at `d = +y` (light travelling straight up, from a sun below the ground), so
+/// the snapped texel lattice of [`fit_light_view_snapped`] turns smoothly as a sun passes
+/// through the zenith, where a switch between two fixed up vectors would turn it by 90 degrees
+/// at once.
+pub fn light_up(d: Vec3) -> Vec3 {
+    // Rodrigues' rotation of v = +z about k = a x d by the angle between a = -y and d:
+    // v cos + k x v + k (k . v) / (1 + cos), cos = a . d; exact at d = a (no threshold).
+    let a = Vec3::NEG_Y;
+    let (k, cos) = (a.cross(d), a.dot(d));
+    if cos <= -1.0 + 1e-6 {
+        return Vec3::Z; // d = +y: any perpendicular will do
+    }
+    (Vec3::Z * cos + k.cross(Vec3::Z) + k * (k.z / (1.0 + cos))).normalize()
+}
+
 /// [`fit_light_view`], stabilized when `snap_block` is given (N.6.1): the rectangle is the
 /// square around the bounding sphere of `cover`, so its texel size does not change as the light
 /// turns, and its corner sits on a lattice of `snap_block` texels fixed in light space, so that
@@ -55,8 +72,7 @@ pub fn fit_light_view_snapped(
     snap_block: Option<u32>,
 ) -> LightView {
     let d = direction.normalize();
-    let up = if d.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
-    let view = Mat4::look_to_rh(Vec3::ZERO, d, up);
+    let view = Mat4::look_to_rh(Vec3::ZERO, d, light_up(d));
     let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
     for p in cover {
         let v = view.transform_point3(*p);
@@ -130,6 +146,41 @@ mod tests {
         // Turning the light keeps the texel size.
         let turned = fit_light_view_snapped(Vec3::new(-0.3, -0.8, 0.45), &cover(Vec3::ZERO), &[], 256, Some(2));
         assert!((turned.texel_area - a.texel_area).abs() < 1e-9);
+    }
+
+    #[test]
+    fn snapped_lattice_turns_smoothly_through_the_zenith() {
+        // The sun passes overhead (12 degrees either side) in steps of 0.02 degrees; a point 1 m off the covered box's
+        // centre must move by at most a couple of snapping blocks per step in the RSM, never
+        // jump as the light's basis turns (a 90-degree turn moves it by ~100 texels here).
+        let cover = corners(Vec3::splat(-1.0), Vec3::splat(1.0));
+        let p = Vec3::new(0.6, 0.3, -0.7);
+        let texel = |d: Vec3| {
+            let v = fit_light_view_snapped(d, &cover, &[], 256, Some(2));
+            (v.clip_from_world.project_point3(p).truncate() * 0.5 + 0.5) * 256.0
+        };
+        for axis in [Vec3::X, Vec3::Z, Vec3::new(1.0, 0.0, 1.0).normalize()] {
+            let mut prev = None;
+            for i in -600..=600 {
+                let a = (i as f32 * 0.02).to_radians();
+                let d = (-Vec3::Y * a.cos() + axis * a.sin()).normalize();
+                let t = texel(d);
+                assert!(
+                    light_up(d).dot(d).abs() < 1e-5 && (light_up(d).length() - 1.0).abs() < 1e-5,
+                    "{d} {}",
+                    light_up(d)
+                );
+                if let Some(q) = prev {
+                    let moved: glam::Vec2 = t - q;
+                    assert!(
+                        moved.abs().max_element() <= 4.5,
+                        "sun at {:.2} deg towards {axis}: jumped {moved} texels",
+                        i as f32 * 0.02
+                    );
+                }
+                prev = Some(t);
+            }
+        }
     }
 
     #[test]
