@@ -2,7 +2,7 @@
 //! its traffic and arithmetic allow on this adapter; and `lpv bench-report`, the speed-up
 //! between two builds' bench (or `lpv render` timings) files.
 
-use crate::{gpu, pass_key, settings_json, SceneArgs, TechniqueArgs};
+use crate::{pass_key, settings_json, SceneArgs, TechniqueArgs};
 use anyhow::{bail, Context, Result};
 use lpv::cost::PassCost;
 use lpv::timing::{median, percentile, FrameTimes, GpuTimer};
@@ -59,9 +59,8 @@ pub(crate) fn run(args: &BenchArgs) -> Result<()> {
             bail!("--json {} is a folder; give a file name", path.display());
         }
     }
-    let settings = args.technique.settings(args.width, args.height)?;
+    let (settings, ctx) = args.technique.settings_and_gpu(args.width, args.height)?;
     let (scene, camera) = args.view.load()?;
-    let ctx = gpu()?;
     let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, MAX_SPANS).ok_or_else(|| {
         anyhow::anyhow!("adapter '{}' has no timestamp queries, which lpv bench needs", ctx.info.name)
     })?;

@@ -4,6 +4,7 @@ mod bench;
 mod compare;
 mod export;
 mod output;
+mod progress;
 mod stability;
 
 use anyhow::{bail, Context, Result};
@@ -16,7 +17,12 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "lpv", version, about = "Light Propagation Volumes on wgpu: render, measure, compare")]
+#[command(
+    name = "lpv",
+    version,
+    about = "Light Propagation Volumes on wgpu: render, measure, compare",
+    arg_required_else_help = true
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -81,9 +87,15 @@ struct RenderArgs {
     /// Output folder, created if missing.
     #[arg(long, default_value = "out")]
     out: PathBuf,
-    /// Frames timed after the first; each pass's time is the median over them (at least 10).
+    /// Frames to render and time (1 to 10000). Each pass's time is the median over them; with
+    /// 2 or more, an untimed first frame sets the exposure and draws the light maps. 1 renders
+    /// one picture, whose times include the first frame's one-off work.
     #[arg(long, default_value_t = 16)]
     frames: u32,
+    /// Print the scene's cameras (the numbers --camera takes, name, position, direction) and
+    /// exit without rendering.
+    #[arg(long)]
+    list_cameras: bool,
     /// Multiplier of linear radiance before tone mapping; default: log-average luminance to 0.18.
     #[arg(long, allow_hyphen_values = true)]
     exposure: Option<f32>,
@@ -125,15 +137,13 @@ pub(crate) struct TechniqueArgs {
     light_shift: Option<f32>,
     /// Largest cell (m) of a volume fitted to the whole scene; larger scenes get a volume of
     /// such cells that follows the camera, snapped to whole cells.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     max_cell: f32,
 }
 
 impl TechniqueArgs {
+    /// The settings, each checked against its range (no GPU needed).
     fn settings(&self, width: u32, height: u32) -> Result<RenderSettings> {
-        if width == 0 || height == 0 {
-            bail!("image size {width}x{height} is out of range (each side at least 1)");
-        }
         let base = lpv::Settings::preset(match self.preset {
             PresetArg::Default => lpv::Preset::Default,
             PresetArg::Paper => lpv::Preset::Paper,
@@ -153,7 +163,20 @@ impl TechniqueArgs {
             light_shift_cells: self.light_shift.unwrap_or(base.light_shift_cells),
             ..base
         };
-        Ok(RenderSettings { width, height, lpv, max_cell_size: self.max_cell, ..Default::default() })
+        let settings = RenderSettings { width, height, lpv, max_cell_size: self.max_cell, ..Default::default() };
+        settings.validate()?;
+        Ok(settings)
+    }
+
+    /// [`TechniqueArgs::settings`], then the GPU, and the settings checked against its limits:
+    /// all before the scene loads, so that a refused setting costs no loading time.
+    pub(crate) fn settings_and_gpu(&self, width: u32, height: u32) -> Result<(RenderSettings, GpuContext)> {
+        let settings = self.settings(width, height)?;
+        let stage = progress::Stage::start("starting the GPU");
+        let ctx = gpu()?;
+        settings.check_limits(&ctx.device, 1)?;
+        stage.done();
+        Ok((settings, ctx))
     }
 }
 
@@ -235,11 +258,15 @@ impl SceneArgs {
         }
         let mut camera = None;
         if let Some(n) = self.camera {
-            let cam = scene
-                .cameras
-                .get(n)
-                .ok_or_else(|| anyhow::anyhow!("--camera {n}: the scene has {} camera(s)", scene.cameras.len()))?;
-            camera = Some(cam.clone());
+            let count = scene.cameras.len();
+            camera = Some(match scene.cameras.get(n) {
+                Some(Some(cam)) => cam.clone(),
+                Some(None) => bail!(
+                    "--camera {n}: the scene's camera {n} is orthographic or placed by no node, so it cannot be used (see --list-cameras)"
+                ),
+                None if count == 0 => bail!("--camera {n}: the scene has no camera (use --eye and --target)"),
+                None => bail!("--camera {n} is out of range (0 to {}: the scene has {count} camera(s))", count - 1),
+            });
         }
         if let (Some(eye), Some(target)) = (self.eye, self.target) {
             let (near, far) = scene
@@ -344,18 +371,10 @@ fn main() {
         let at = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
         eprintln!("error: internal error (a bug in lpv{at}): {}", msg.replace('\n', " "));
     }));
-    let cli = match Cli::try_parse() {
-        Ok(c) => c,
-        Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => {
-            let _ = e.print();
-            return;
-        }
-        Err(e) => {
-            let msg = e.to_string();
-            eprintln!("{}", msg.lines().next().unwrap_or("error: invalid arguments"));
-            std::process::exit(2);
-        }
-    };
+    // Help, version and parse errors: clap's whole message (usage, possible values, "did you
+    // mean" hints) and its exit code (0 for help and version, 2 for an error). `lpv` alone
+    // prints the usage with the list of commands.
+    let cli = Cli::try_parse().unwrap_or_else(|e| e.exit());
     let result = match cli.command {
         Command::Render(args) => render(&args),
         Command::Tonemap(args) => output::tonemap(&args.input, &args.output, args.exposure),
@@ -416,13 +435,13 @@ fn load_scene(name: &str) -> Result<Scene> {
     for w in warnings {
         eprintln!("warning: {}: {w}", path.display());
     }
-    eprintln!(
+    progress::note(&format!(
         "loaded {} ({} triangles, {} materials) in {:.2} s",
         path.display(),
         scene.triangle_count(),
         scene.materials.len(),
         start.elapsed().as_secs_f64()
-    );
+    ));
     Ok(scene)
 }
 
@@ -439,35 +458,59 @@ pub fn gpu() -> Result<GpuContext> {
     Ok(ctx)
 }
 
+/// `lpv render --list-cameras`: one line per camera number.
+fn list_cameras(scene: &Scene) {
+    if scene.cameras.is_empty() {
+        println!("{} has no camera; the render uses one fitted to its bounds (or --eye and --target)", scene.name);
+    }
+    for (i, cam) in scene.cameras.iter().enumerate() {
+        match cam {
+            Some(c) => {
+                let d = (c.target - c.eye).normalize_or_zero();
+                println!(
+                    "{i}: {} at ({:.3}, {:.3}, {:.3}) looking along ({:.3}, {:.3}, {:.3}), vertical field of view {:.1} degrees",
+                    c.name,
+                    c.eye.x,
+                    c.eye.y,
+                    c.eye.z,
+                    d.x,
+                    d.y,
+                    d.z,
+                    c.yfov.to_degrees()
+                );
+            }
+            None => println!("{i}: not usable (orthographic, or placed by no node of the scene)"),
+        }
+    }
+}
+
 fn render(args: &RenderArgs) -> Result<()> {
-    if !(10..=10_000).contains(&args.frames) {
-        bail!("--frames {} is out of range: timings are medians over 10 to 10000 frames", args.frames);
+    if args.list_cameras {
+        let (scene, _) = args.view.load()?;
+        list_cameras(&scene);
+        return Ok(());
+    }
+    if !(1..=10_000).contains(&args.frames) {
+        bail!("--frames {} is out of range (1 to 10000)", args.frames);
     }
     if let Some(e) = args.exposure {
         if !(e.is_finite() && e > 0.0) {
-            bail!("--exposure {e} must be a positive number");
+            bail!("--exposure {e} is out of range (a positive number)");
         }
     }
-    // Check what needs no GPU before asking for one.
-    let settings = args.technique.settings(args.width, args.height)?;
+    let (settings, ctx) = args.technique.settings_and_gpu(args.width, args.height)?;
     let (scene, camera) = args.view.load()?;
-    let ctx = gpu()?;
+    let stage = progress::Stage::start("building the renderer (pipelines, scene upload)");
     let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
     if let Some(cam) = &camera {
         renderer.set_camera(cam)?;
     }
-
-    renderer.render(&ctx, None)?;
-    let exposure = match args.exposure {
-        Some(e) => e,
-        None => auto_exposure(&renderer.read_images(&ctx)?),
-    };
-    renderer.set_exposure(exposure);
-
     let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, 64);
     if timer.is_none() {
         eprintln!("warning: adapter '{}' has no timestamp queries; timings.json holds no pass times", ctx.info.name);
     }
+    stage.done();
+
     let mut samples: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     // A pass that runs once per light (shadow, rsm, downsample, inject) counts its sum.
     let mut add = |times: FrameTimes| {
@@ -480,24 +523,50 @@ fn render(args: &RenderArgs) -> Result<()> {
         }
         samples.entry("frame".into()).or_default().push(times.frame_ms);
     };
-    // The timer reads finished frames back while the GPU runs the next ones: no wait per frame.
-    for _ in 0..args.frames {
+    let bar = progress::bar(args.frames as u64, "frames");
+    bar.set_message("rendering");
+    let exposure;
+    if args.frames == 1 {
+        // The one frame is the picture: timed, then tone-mapped again at its own exposure.
         renderer.render(&ctx, timer.as_mut())?;
-        if let Some(t) = timer.as_mut() {
-            t.poll().context("reading GPU timestamps")?.into_iter().for_each(&mut add);
+        bar.inc(1);
+        exposure = args.exposure.map_or_else(|| renderer.read_images(&ctx).map(|i| auto_exposure(&i)), Ok)?;
+        renderer.set_exposure(exposure);
+        renderer.recomposite(&ctx)?;
+    } else {
+        renderer.render(&ctx, None)?;
+        exposure = args.exposure.map_or_else(|| renderer.read_images(&ctx).map(|i| auto_exposure(&i)), Ok)?;
+        renderer.set_exposure(exposure);
+        // The timer reads finished frames back while the GPU runs the next ones: no wait per
+        // frame.
+        for _ in 0..args.frames {
+            renderer.render(&ctx, timer.as_mut())?;
+            if let Some(t) = timer.as_mut() {
+                t.poll().context("reading GPU timestamps")?.into_iter().for_each(&mut add);
+            }
+            bar.inc(1);
         }
     }
     if let Some(t) = timer.as_mut() {
         t.finish().context("reading GPU timestamps")?.into_iter().for_each(&mut add);
     }
+    bar.finish_and_clear();
+    let stage = progress::Stage::start("reading the images back and writing them");
     let images = renderer.read_images(&ctx)?;
     let passes: BTreeMap<String, f64> = samples.into_iter().map(|(k, mut v)| (k, median(&mut v))).collect();
+    let timing = if args.frames == 1 {
+        "one frame, the first: its times include one-off work (light maps drawn, shaders compiled on first use)"
+            .to_string()
+    } else {
+        format!("median of {} frames after an untimed first frame", args.frames)
+    };
     let timings = serde_json::json!({
         "device": ctx.info.name,
         "backend": ctx.backend_name(),
         "width": settings.width,
         "height": settings.height,
         "frames": args.frames,
+        "timing": timing,
         "grid": settings.lpv.grid_resolution,
         "iterations": settings.lpv.iterations,
         "settings": settings_json(&settings.lpv),
@@ -514,9 +583,13 @@ fn render(args: &RenderArgs) -> Result<()> {
         "texture_bytes": renderer.texture_bytes(),
     });
     output::write_all(&args.out, &images, &timings)?;
+    stage.done();
     let frame = passes
         .get("frame")
-        .map(|f| format!(", frame {f:.2} ms (median of {} on {})", args.frames, ctx.info.name))
+        .map(|f| match args.frames {
+            1 => format!(", frame {f:.2} ms (one frame, the first, on {})", ctx.info.name),
+            n => format!(", frame {f:.2} ms (median of {n} on {})", ctx.info.name),
+        })
         .unwrap_or_default();
     println!("wrote {}/final.png, direct.exr, indirect.exr, timings.json{frame}", args.out.display());
     Ok(())

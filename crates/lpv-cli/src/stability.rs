@@ -5,7 +5,7 @@
 //! Flicker of a run = mean over consecutive frame pairs of
 //! `mean |Y(t) - Y(t-1)| / mean (Y(t) + Y(t-1)) / 2`, with `Y` the indirect luminance per pixel.
 
-use crate::{gpu, settings_json, SceneArgs, TechniqueArgs};
+use crate::{settings_json, SceneArgs, TechniqueArgs};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use lpv_render::{luminance, Renderer};
@@ -57,10 +57,9 @@ struct Runs {
 }
 
 fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::RenderSettings, String)> {
-    let mut settings = args.technique.settings(args.width, args.height)?;
+    let (mut settings, ctx) = args.technique.settings_and_gpu(args.width, args.height)?;
     settings.stabilize = stabilize;
     let (scene, camera) = args.view.load()?;
-    let ctx = gpu()?;
     let mut r = Renderer::new(&ctx, &scene, &settings)?;
     if let Some(cam) = &camera {
         r.set_camera(cam)?;
@@ -83,8 +82,11 @@ fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::R
     let normal = Vec3::new(1.0, 2.0, 3.0).normalize();
     let u = normal.cross(Vec3::Y).normalize();
     let v = normal.cross(u);
+    let bar = crate::progress::bar(2 * args.frames as u64, "frames");
+    bar.set_message(if stabilize { "stabilization on " } else { "stabilization off" });
     let frame = |r: &mut Renderer| -> Result<Vec<[f32; 3]>> {
         r.render(&ctx, None)?;
+        bar.inc(1);
         Ok(r.read_images(&ctx)?.indirect)
     };
 
@@ -112,6 +114,7 @@ fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::R
         }
         prev = Some(img);
     }
+    bar.finish_and_clear();
     let pairs = (args.frames - 1) as f64;
     Ok((Runs { moving: moving / pairs, sun: sun / pairs }, settings, ctx.info.name.clone()))
 }

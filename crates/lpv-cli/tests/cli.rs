@@ -30,7 +30,7 @@ fn read_exr(path: &Path) -> (usize, usize, Vec<[f32; 3]>) {
 /// Where each pixel's camera ray meets the inside of the ceiling (y = 1), if it sees it.
 fn ceiling_points(width: usize, height: usize) -> Vec<Option<Vec3>> {
     let scene = lpv_scene::Scene::builtin("cornell").unwrap();
-    let cam = &scene.cameras[0];
+    let cam = scene.cameras[0].as_ref().unwrap();
     let world_from_clip = lpv_render::views::camera_clip_from_world(cam, width as f32 / height as f32).inverse();
     let mut out = Vec::with_capacity(width * height);
     for y in 0..height {
@@ -148,19 +148,204 @@ fn zero_width_is_a_one_line_error() {
 }
 
 #[test]
-fn unparsable_and_absurd_settings_are_one_line_errors() {
-    assert_one_line_failure(&["render", "--width", "abc"], &[], "abc");
-    assert_one_line_failure(&["render", "--grid", "1"], &[], "grid resolution 1");
-    assert_one_line_failure(&["render", "--iterations", "100000"], &[], "100000");
-    assert_one_line_failure(&["render", "--frames", "3"], &[], "--frames 3");
-    assert_one_line_failure(&["render", "--frames", "100000"], &[], "--frames 100000");
+fn absurd_settings_are_one_line_errors_that_name_the_setting_and_its_range() {
+    assert_one_line_failure(&["render", "--grid", "1"], &[], "grid resolution 1 is out of range (2 to 256)");
+    assert_one_line_failure(
+        &["render", "--iterations", "100000"],
+        &[],
+        "100000 propagation iterations is out of range",
+    );
+    assert_one_line_failure(&["render", "--frames", "0"], &[], "--frames 0 is out of range (1 to 10000)");
+    assert_one_line_failure(&["render", "--frames", "100000"], &[], "--frames 100000 is out of range");
+    assert_one_line_failure(&["render", "--max-cell", "0"], &[], "maximum cell size 0 m is out of range");
     assert_one_line_failure(&["render", "--eye", "0,0,1", "--target", "0,0,1"], &[], "same point");
     assert_one_line_failure(&["render", "--eye", "0,0,1", "--target", "0,0,0", "--fov", "180"], &[], "field of view");
     assert_one_line_failure(&["render", "--exposure", "-1"], &[], "--exposure");
     assert_one_line_failure(&["render", "--multiple-bounces", "on", "--occlusion", "off"], &[], "geometry volume");
-    assert_one_line_failure(&["render", "--light-shift", "inf"], &[], "inf");
-    assert_one_line_failure(&["render", "--preset", "best"], &[], "best");
-    assert_one_line_failure(&["render", "--occlusion", "maybe"], &[], "maybe");
+    assert_one_line_failure(&["render", "--light-shift", "inf"], &[], "light shift inf cells is out of range");
+}
+
+/// A command line clap refuses: exit 2, clap's whole message on stderr (usage and hints), no
+/// panic, nothing written.
+fn assert_usage_error(args: &[&str], needles: &[&str]) {
+    let r = lpv().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+    for needle in needles {
+        assert!(err.contains(needle), "{args:?}: '{err}' does not mention '{needle}'");
+    }
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+}
+
+#[test]
+fn parse_errors_print_clap_whole_message() {
+    assert_usage_error(&["export", "cornell"], &["--out <OUT>", "Usage: lpv export"]);
+    assert_usage_error(&["render", "--preset", "best"], &["'best'", "[possible values: default, paper]"]);
+    assert_usage_error(&["render", "--occlusion", "maybe"], &["'maybe'", "[possible values: on, off]"]);
+    assert_usage_error(&["render", "--width", "abc"], &["'abc'", "--width"]);
+    assert_usage_error(&["rendr"], &["similar subcommand exists: 'render'"]);
+    assert_usage_error(&["render", "--frame", "2"], &["--frames"]);
+}
+
+#[test]
+fn lpv_alone_prints_the_usage_with_its_commands() {
+    let r = lpv().output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&r.stdout), String::from_utf8_lossy(&r.stderr));
+    assert_eq!(r.status.code(), Some(2), "{text}");
+    for needle in ["Usage: lpv <COMMAND>", "Commands:", "render", "bench", "compare", "export"] {
+        assert!(text.contains(needle), "'{needle}' missing from:\n{text}");
+    }
+}
+
+/// A broken glTF file: loading it is an error naming the file.
+fn broken_gltf(name: &str) -> PathBuf {
+    let dir = temp_dir(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("broken.gltf");
+    std::fs::write(
+        &path,
+        "{\"asset\": {\"version\": \"2.0\"}, \"buffers\": [{\"uri\": \"gone.bin\", \"byteLength\": 12}]",
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn settings_are_refused_before_the_scene_loads() {
+    // The scene is broken; the refused setting must be the error all the same.
+    let scene = broken_gltf("before-load");
+    let scene = scene.to_str().unwrap();
+    for (args, needle) in [
+        (&["--grid", "300"][..], "grid resolution 300"),
+        (&["--iterations", "5000"], "5000 propagation iterations"),
+        (&["--max-cell", "-1"], "maximum cell size -1 m"),
+        (&["--width", "0"], "image size 0x720"),
+        (&["--multiple-bounces", "on", "--occlusion", "off"], "geometry volume"),
+        (&["--frames", "0"], "--frames 0"),
+    ] {
+        let mut full = vec!["render", scene];
+        full.extend_from_slice(args);
+        assert_one_line_failure(&full, &[], needle);
+    }
+}
+
+#[test]
+fn one_frame_renders_the_same_picture_as_many() {
+    let run = |frames: &str| {
+        let out = temp_dir(&format!("frames-{frames}"));
+        let r = lpv()
+            .args(["render", "--width", "160", "--height", "90", "--frames", frames, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "--frames {frames}: {}", String::from_utf8_lossy(&r.stderr));
+        // Not a terminal: nothing on stderr, one summary line on stdout.
+        assert!(r.stderr.is_empty(), "--frames {frames} printed on stderr: {}", String::from_utf8_lossy(&r.stderr));
+        assert_eq!(String::from_utf8_lossy(&r.stdout).trim_end().lines().count(), 1);
+        out
+    };
+    let (one, two) = (run("1"), run("2"));
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(one.join("timings.json")).unwrap()).unwrap();
+    assert_eq!(t["frames"], 1);
+    assert!(t["timing"].as_str().is_some_and(|s| s.contains("one frame")), "{t}");
+    assert!(t["passes"]["frame"].as_f64().is_some_and(|f| f > 0.0), "{t}");
+    let t2: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(two.join("timings.json")).unwrap()).unwrap();
+    assert_eq!(t["exposure"], t2["exposure"], "one frame and two set the same exposure");
+    for f in ["direct.exr", "indirect.exr"] {
+        let (a, b) = (read_exr(&one.join(f)).2, read_exr(&two.join(f)).2);
+        let diff = a.iter().zip(&b).flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs())).fold(0.0f32, f32::max);
+        let peak = b.iter().flatten().fold(0.0f32, |m, v| m.max(*v));
+        assert!(peak > 0.0 && diff <= 1e-5 * peak, "{f}: one frame differs from two by {diff} (peak {peak})");
+    }
+    let png = |d: &Path| image::open(d.join("final.png")).unwrap().to_rgba8().into_raw();
+    let (a, b) = (png(&one), png(&two));
+    assert!(a.iter().zip(&b).all(|(x, y)| x.abs_diff(*y) <= 1), "final.png of one frame differs from two frames'");
+    for d in [one, two] {
+        std::fs::remove_dir_all(d).ok();
+    }
+}
+
+#[test]
+fn sponza_in_one_frame_writes_its_files_with_progress_on_a_terminal() {
+    let sponza = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/scenes/sponza/Sponza.gltf");
+    assert!(sponza.is_file(), "{} is missing: this test needs shared/ beside the repository", sponza.display());
+    let out = temp_dir("sponza-progress");
+    // `script` (util-linux) runs the command on a pseudo-terminal and copies what it prints.
+    let cmd = format!(
+        "{} render '{}' --frames 1 --sun 30,70 --out '{}'",
+        env!("CARGO_BIN_EXE_lpv"),
+        sponza.display(),
+        out.display()
+    );
+    let r = Command::new("script").args(["-qec", &cmd, "/dev/null"]).env("WGPU_BACKEND", "vulkan").output();
+    let r = r.expect("`script` (util-linux) runs the command on a terminal; install bsdutils");
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{text}");
+    for f in ["final.png", "direct.exr", "indirect.exr", "timings.json"] {
+        assert!(out.join(f).is_file(), "{f} missing:\n{text}");
+    }
+    for needle in ["loaded ", "Sponza.gltf", "building the renderer", "rendering", "1/1 frames", "wrote "] {
+        assert!(text.contains(needle), "'{needle}' not shown on the terminal:\n{text}");
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// cornell_sun with a second camera placed before the file's own: `--camera N` is the file's
+/// `cameras[N]`, whatever order the nodes come in.
+fn two_camera_gltf() -> PathBuf {
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/scenes/cornell_sun");
+    let dir = temp_dir("two-cameras");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(src.join("scene.bin"), dir.join("scene.bin")).unwrap();
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(src.join("scene.gltf")).unwrap()).unwrap();
+    let second =
+        serde_json::json!({"name": "side", "type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.01}});
+    doc["cameras"].as_array_mut().unwrap().push(second);
+    let nodes = doc["nodes"].as_array_mut().unwrap();
+    nodes.push(serde_json::json!({"name": "side", "camera": 1, "translation": [1.5, 0.5, 0.5]}));
+    let side = nodes.len() - 1;
+    doc["scenes"][0]["nodes"].as_array_mut().unwrap().insert(0, serde_json::json!(side));
+    let path = dir.join("two.gltf");
+    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn cameras_are_listed_and_picked_by_their_number_in_the_file() {
+    let file = two_camera_gltf();
+    let r = lpv().args(["render", file.to_str().unwrap(), "--list-cameras"]).output().unwrap();
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 2, "{text}");
+    assert!(lines[0].starts_with("0: cam0 at (0.000, 0.500, 1.950)"), "{text}");
+    assert!(lines[1].starts_with("1: side at (1.500, 0.500, 0.500)"), "{text}");
+    assert!(lines[1].contains("looking along (0.000, 0.000, -1.000)"), "{text}");
+    // The picture from camera 1 is not the one from camera 0.
+    let mean = |camera: &str| {
+        let out = temp_dir(&format!("camera-{camera}"));
+        let r = lpv()
+            .args(["render", file.to_str().unwrap(), "--camera", camera, "--frames", "1"])
+            .args(["--width", "64", "--height", "64", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let t: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("timings.json")).unwrap()).unwrap();
+        std::fs::remove_dir_all(&out).ok();
+        t["exposure"].as_f64().unwrap()
+    };
+    assert_ne!(mean("0"), mean("1"));
+    assert_one_line_failure(
+        &["render", file.to_str().unwrap(), "--camera", "2"],
+        &[],
+        "--camera 2 is out of range (0 to 1",
+    );
+    std::fs::remove_dir_all(file.parent().unwrap()).ok();
 }
 
 #[test]
@@ -175,14 +360,7 @@ fn no_vulkan_adapter_is_a_one_line_error() {
 
 #[test]
 fn broken_gltf_is_a_one_line_error() {
-    let dir = temp_dir("broken-gltf");
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("broken.gltf");
-    std::fs::write(
-        &path,
-        "{\"asset\": {\"version\": \"2.0\"}, \"buffers\": [{\"uri\": \"gone.bin\", \"byteLength\": 12}]",
-    )
-    .unwrap();
+    let path = broken_gltf("broken-gltf");
     assert_one_line_failure(&["render", path.to_str().unwrap()], &[], "broken.gltf");
 }
 

@@ -28,11 +28,7 @@ pub struct RenderSettings {
     /// Output size in pixels. Default 1280 x 720.
     pub width: u32,
     pub height: u32,
-    /// The technique's own settings. Default: `lpv::Settings::default()` but with as many
-    /// propagation iterations as the grid has cells along an axis: the volume is fitted to the
-    /// whole scene, and light travels one cell per iteration, so the paper's 8 (meant for a
-    /// volume that follows the camera through a larger world) would light only the 8 cells
-    /// around each lit surface.
+    /// The technique's own settings. Default: `lpv::Settings::default()`.
     pub lpv: lpv::Settings,
     /// RSM texels per side. Higher: more surfels per cell before downsampling (less flicker),
     /// more raster work. Default 256, twice the injection resolution.
@@ -58,11 +54,10 @@ pub struct RenderSettings {
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        let lpv = lpv::Settings::default();
         Self {
             width: 1280,
             height: 720,
-            lpv: lpv::Settings { iterations: lpv.grid_resolution, ..lpv },
+            lpv: lpv::Settings::default(),
             rsm_size: 256,
             shadow_size: 2048,
             grid_margin_cells: 0.0,
@@ -71,6 +66,52 @@ impl Default for RenderSettings {
         }
     }
 }
+
+impl RenderSettings {
+    /// Checks every setting against its allowed range without a GPU: what [`Renderer::new`]
+    /// does first. Each error names the setting and its range.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        self.lpv.validate()?;
+        if self.width == 0 || self.height == 0 {
+            return Err(RenderError::Size { width: self.width, height: self.height, max: MAX_IMAGE_SIDE });
+        }
+        for (what, size) in [("RSM", self.rsm_size), ("shadow map", self.shadow_size)] {
+            if !(16..=MAX_IMAGE_SIDE).contains(&size) {
+                return Err(RenderError::MapSize { what, size, max: MAX_IMAGE_SIDE });
+            }
+        }
+        if !(self.max_cell_size.is_finite() && self.max_cell_size > 0.0) {
+            return Err(RenderError::CellSize(self.max_cell_size));
+        }
+        if !(self.grid_margin_cells.is_finite() && self.grid_margin_cells >= 0.0) {
+            return Err(RenderError::Margin(self.grid_margin_cells));
+        }
+        Ok(())
+    }
+
+    /// Checks the image, the light maps and everything the technique allocates against the
+    /// adapter's limits, for `suns` directional lights (one RSM each): a refusal is an error
+    /// here, before anything is allocated. [`Renderer::new`] runs it with the scene's suns;
+    /// run it with 1 to check settings before a scene is loaded.
+    pub fn check_limits(&self, device: &wgpu::Device, suns: usize) -> Result<(), RenderError> {
+        let max = device.limits().max_texture_dimension_2d;
+        let (w, h) = (self.width, self.height);
+        if w == 0 || h == 0 || w > max || h > max {
+            return Err(RenderError::Size { width: w, height: h, max });
+        }
+        for (what, size) in [("RSM", self.rsm_size), ("shadow map", self.shadow_size)] {
+            if !(16..=max).contains(&size) {
+                return Err(RenderError::MapSize { what, size, max });
+            }
+        }
+        Lpv::check_limits(device, &self.lpv, self.rsm_size, w, h, suns)?;
+        Ok(())
+    }
+}
+
+/// The largest image, RSM or shadow map side that [`RenderSettings::validate`] accepts; the
+/// adapter's `max_texture_dimension_2d` may allow less ([`RenderSettings::check_limits`]).
+pub const MAX_IMAGE_SIDE: u32 = 16384;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -84,8 +125,10 @@ pub enum RenderError {
     MapSize { what: &'static str, size: u32, max: u32 },
     #[error("{count} directional lights; at most {max} are supported")]
     TooManySuns { count: usize, max: usize },
-    #[error("maximum cell size {0} m must be a positive number")]
+    #[error("maximum cell size {0} m is out of range (a positive number of metres)")]
     CellSize(f32),
+    #[error("grid margin {0} cells is out of range (a finite number, at least 0)")]
+    Margin(f32),
     #[error("scene '{0}' has no geometry")]
     EmptyScene(String),
     #[error("volume centre {0} is not finite")]
@@ -154,17 +197,9 @@ impl Renderer {
         ["render.shadow", "render.rsm", "render.gbuffer", "render.direct", "render.composite"];
 
     pub fn new(ctx: &GpuContext, scene: &Scene, settings: &RenderSettings) -> Result<Self, RenderError> {
+        settings.validate()?;
         let device = &ctx.device;
-        let max = device.limits().max_texture_dimension_2d;
         let (w, h) = (settings.width, settings.height);
-        if w == 0 || h == 0 || w > max || h > max {
-            return Err(RenderError::Size { width: w, height: h, max });
-        }
-        for (what, size) in [("RSM", settings.rsm_size), ("shadow map", settings.shadow_size)] {
-            if !(16..=max).contains(&size) {
-                return Err(RenderError::MapSize { what, size, max });
-            }
-        }
         let bounds = scene.bounds().ok_or_else(|| RenderError::EmptyScene(scene.name.clone()))?;
         let suns: Vec<Sun> = scene
             .lights
@@ -177,9 +212,7 @@ impl Renderer {
         }
         let punctuals: Vec<direct::GpuPunctual> =
             scene.lights.iter().filter_map(direct::GpuPunctual::from_light).collect();
-        if !(settings.max_cell_size.is_finite() && settings.max_cell_size > 0.0) {
-            return Err(RenderError::CellSize(settings.max_cell_size));
-        }
+        settings.check_limits(device, suns.len())?;
         // Set properly with the camera (set_camera).
         let placement =
             GridPlacement::fit_bounds(bounds.0, bounds.1, settings.lpv.grid_resolution, settings.grid_margin_cells);
@@ -196,7 +229,7 @@ impl Renderer {
             device,
             &rsm_inputs,
             &GBufferInputs { depth: &gbuffer.depth.1, normal: &gbuffer.normal.1, albedo: &gbuffer.color.1 },
-        );
+        )?;
         let direct = direct::DirectPass::new(
             device,
             w,
@@ -464,6 +497,19 @@ impl Renderer {
             *drawn = new.or(*drawn);
         }
         self.last_passes = passes;
+        Ok(())
+    }
+
+    /// Tone-map the last frame's direct and indirect light again with the current exposure
+    /// (after [`Renderer::set_exposure`]) without rendering a new frame: only the composite
+    /// pass runs.
+    pub fn recomposite(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
+        self.composite.prepare(&ctx.queue, self.exposure);
+        let mut enc =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("render.recomposite") });
+        self.composite.encode(&mut enc, None);
+        ctx.queue.submit([enc.finish()]);
+        ctx.take_errors()?;
         Ok(())
     }
 

@@ -144,7 +144,7 @@ fn alpha_mask_cuts_holes_in_the_shadow_map() {
         name: "mask".into(),
         meshes: vec![quad("floor", 0.0, 0), quad("screen", 1.0, 1)],
         materials: vec![Material::diffuse("floor", Vec3::splat(0.8), true), masked],
-        cameras: vec![Camera {
+        cameras: vec![Some(Camera {
             name: "down".into(),
             eye: Vec3::new(0.0, 0.5, 0.0),
             target: Vec3::ZERO,
@@ -152,7 +152,7 @@ fn alpha_mask_cuts_holes_in_the_shadow_map() {
             yfov: 1.2,
             znear: 0.01,
             zfar: 10.0,
-        }],
+        })],
         lights: vec![Light::Directional { name: "sun".into(), direction: Vec3::NEG_Y, irradiance: Vec3::splat(10.0) }],
         textures: vec![texture],
     };
@@ -242,7 +242,7 @@ fn floor_scene(
         name: "floor".into(),
         meshes: vec![floor],
         materials: vec![material],
-        cameras: vec![down],
+        cameras: vec![Some(down)],
         lights: vec![light],
         textures,
     }
@@ -320,7 +320,7 @@ fn a_scene_larger_than_the_volume_gets_a_camera_centred_snapped_volume() {
     let settings = RenderSettings { max_cell_size: 0.01, ..small() };
     let mut r = Renderer::new(&ctx, &scene, &settings).unwrap();
     let p = r.placement();
-    let eye = scene.cameras[0].eye;
+    let eye = scene.cameras[0].as_ref().unwrap().eye;
     assert_eq!(p.cell_size, 0.01);
     assert!((p.centre() - eye).abs().max_element() <= 0.0051, "volume centre {} far from the eye {eye}", p.centre());
     let k = p.origin / 0.01;

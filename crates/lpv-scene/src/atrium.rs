@@ -88,7 +88,7 @@ pub(crate) fn atrium() -> Scene {
         meshes,
         materials,
         cameras: vec![
-            Camera {
+            Some(Camera {
                 name: "courtyard".into(),
                 eye: Vec3::new(-13.0, 1.7, 0.0),
                 target: Vec3::new(10.0, 4.5, 0.0),
@@ -96,8 +96,8 @@ pub(crate) fn atrium() -> Scene {
                 yfov: 60f32.to_radians(),
                 znear: 0.05,
                 zfar: 100.0,
-            },
-            Camera {
+            }),
+            Some(Camera {
                 name: "shaded_gallery".into(),
                 eye: Vec3::new(-13.0, 2.0, 6.0),
                 target: Vec3::new(10.0, 2.5, 4.0),
@@ -105,7 +105,7 @@ pub(crate) fn atrium() -> Scene {
                 yfov: 60f32.to_radians(),
                 znear: 0.05,
                 zfar: 100.0,
-            },
+            }),
         ],
         lights: vec![Light::Directional {
             name: "sun".into(),

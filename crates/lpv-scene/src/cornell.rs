@@ -88,7 +88,7 @@ pub(crate) fn cornell() -> Scene {
         name: "cornell".into(),
         meshes,
         materials,
-        cameras: vec![Camera {
+        cameras: vec![Some(Camera {
             name: "front".into(),
             eye: Vec3::new(0.0, 0.5, 1.5),
             target: Vec3::new(0.0, 0.5, 0.0),
@@ -96,7 +96,7 @@ pub(crate) fn cornell() -> Scene {
             yfov: 60f32.to_radians(),
             znear: 0.05,
             zfar: 20.0,
-        }],
+        })],
         lights: vec![Light::Directional {
             name: "sun".into(),
             direction: sun_direction(),

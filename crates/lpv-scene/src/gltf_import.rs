@@ -97,7 +97,11 @@ pub fn import(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(
         Some(s) => s.nodes().collect(),
         None => document.nodes().collect(),
     };
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    // Depth first in scene order (a node, then its children in order): the stack holds the
+    // roots and each node's children reversed, so they pop in order. Scene order decides which
+    // node places a camera that several nodes reference: the first.
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    scene.cameras = vec![None; document.cameras().len()];
     while let Some((node, parent, depth)) = stack.pop() {
         if depth > 256 {
             return Err(err(path, "the node hierarchy is deeper than 256 levels (a cycle?)"));
@@ -109,13 +113,13 @@ pub fn import(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(
         if let Some(mesh) = node.mesh() {
             import_mesh(path, &mesh, world_from_node, &buffers, default_material, &mut scene, &mut warn)?;
         }
-        if let Some(cam) = node.camera() {
+        if let Some(cam) = node.camera().filter(|c| scene.cameras.get(c.index()).is_some_and(Option::is_none)) {
             match cam.projection() {
                 gltf::camera::Projection::Perspective(p) => {
                     let eye = world_from_node.transform_point3(Vec3::ZERO);
                     let forward = world_from_node.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
                     let up = world_from_node.transform_vector3(Vec3::Y).normalize_or_zero();
-                    scene.cameras.push(Camera {
+                    scene.cameras[cam.index()] = Some(Camera {
                         name: cam.name().map(str::to_string).unwrap_or_else(|| format!("camera{}", cam.index())),
                         eye,
                         target: eye + forward,
@@ -155,7 +159,8 @@ pub fn import(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(
                 }
             }
         }
-        for child in node.children() {
+        let children: Vec<gltf::Node> = node.children().collect();
+        for child in children.into_iter().rev() {
             stack.push((child, world_from_node, depth + 1));
         }
     }

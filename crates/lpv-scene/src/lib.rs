@@ -132,7 +132,10 @@ pub struct Scene {
     pub name: String,
     pub meshes: Vec<Mesh>,
     pub materials: Vec<Material>,
-    pub cameras: Vec<Camera>,
+    /// The scene's cameras by number: a glTF file's `cameras[i]` is `cameras[i]`, placed by the
+    /// first node in scene order (depth first, children in order) that references it; `None`
+    /// where the file's camera is orthographic or no node of the scene places it.
+    pub cameras: Vec<Option<Camera>>,
     pub lights: Vec<Light>,
     pub textures: Vec<Texture>,
 }
@@ -187,7 +190,7 @@ impl Scene {
     /// The camera to use when none is given: the scene's first, or one in front of the
     /// bounds looking at their centre (50 degrees).
     pub fn default_camera(&self) -> Camera {
-        if let Some(c) = self.cameras.first() {
+        if let Some(c) = self.cameras.iter().flatten().next() {
             return c.clone();
         }
         let (lo, hi) = self.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));

@@ -58,7 +58,7 @@ pub(crate) fn thin_wall() -> Scene {
         name: "thin-wall".into(),
         meshes: vec![walls, shared],
         materials: vec![Material::diffuse("white", Vec3::splat(0.7), true)],
-        cameras: vec![camera("room_a", -1.9), camera("room_b", 1.9)],
+        cameras: vec![Some(camera("room_a", -1.9)), Some(camera("room_b", 1.9))],
         // Nearly overhead, tilted away from the shared wall: the patch falls on room A's floor.
         lights: vec![Light::Directional {
             name: "sun".into(),

@@ -23,7 +23,7 @@ fn cornell_sun_imports_with_its_camera_light_and_transforms() {
     assert_eq!(scene.materials.len(), 4);
     assert_eq!(scene.materials[1].base_color, glam::Vec3::new(0.63, 0.065, 0.05));
     assert!(scene.materials[0].double_sided);
-    let cam = &scene.cameras[0];
+    let cam = scene.cameras[0].as_ref().unwrap();
     assert!(
         (cam.eye - glam::Vec3::new(0.0, 0.5, 1.95)).length() < 1e-6 && (cam.target - cam.eye).normalize().z < -0.999
     );
@@ -174,4 +174,49 @@ fn sponza_imports_with_textures_and_alpha_masks() {
     assert!((lo - glam::Vec3::new(-15.37, -1.01, -9.46)).abs().max_element() < 0.02, "{lo}");
     assert!((hi - glam::Vec3::new(14.40, 11.44, 8.84)).abs().max_element() < 0.02, "{hi}");
     assert!(warnings.is_empty(), "{warnings:?}");
+}
+
+/// cornell_sun with four cameras: 0 placed by its own node and again by a later one, 1 by a child of a
+/// translated root (and again, later, by a second node that must not win), 2 orthographic,
+/// 3 placed by no node.
+#[test]
+fn cameras_are_numbered_as_in_the_file_and_placed_by_their_first_node_in_scene_order() {
+    let src = cornell_sun();
+    let dir = std::env::temp_dir().join(format!("lpv-gltf-cameras-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(src.join("scene.gltf")).unwrap()).unwrap();
+    std::fs::copy(src.join("scene.bin"), dir.join("scene.bin")).unwrap();
+    let persp = |name: &str| serde_json::json!({"name": name, "type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.01}});
+    json["cameras"] = serde_json::json!([
+        persp("zero"),
+        persp("one"),
+        {"name": "ortho", "type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.01, "zfar": 10}},
+        persp("unplaced"),
+    ]);
+    let nodes = json["nodes"].as_array_mut().unwrap();
+    let first = nodes.len();
+    nodes.extend([
+        serde_json::json!({"name": "rig", "translation": [1.0, 2.0, 3.0], "children": [first + 1]}),
+        serde_json::json!({"name": "cam1", "camera": 1, "translation": [0.0, 0.0, 1.0]}),
+        serde_json::json!({"name": "cam0", "camera": 0, "translation": [0.0, 0.5, 2.0]}),
+        serde_json::json!({"name": "cam1_again", "camera": 1, "translation": [9.0, 9.0, 9.0]}),
+        serde_json::json!({"name": "ortho", "camera": 2}),
+    ]);
+    let roots = json["scenes"][0]["nodes"].as_array_mut().unwrap();
+    roots.extend([first, first + 2, first + 3, first + 4].map(|i| serde_json::json!(i)));
+    let path = dir.join("scene.gltf");
+    std::fs::write(&path, serde_json::to_string(&json).unwrap()).unwrap();
+
+    let (scene, warnings) = Scene::load_gltf(&path).unwrap();
+    assert_eq!(scene.cameras.len(), 4);
+    let eye = |i: usize| scene.cameras[i].as_ref().map(|c| (c.name.clone(), c.eye));
+    // cornell_sun's own camera node, earlier in scene order than the added "cam0", places 0.
+    assert_eq!(eye(0), Some(("zero".into(), glam::Vec3::new(0.0, 0.5, 1.95))));
+    assert_eq!(eye(1), Some(("one".into(), glam::Vec3::new(1.0, 2.0, 4.0))), "the child of the rig places camera 1");
+    assert_eq!(eye(2), None, "orthographic");
+    assert_eq!(eye(3), None, "placed by no node");
+    assert!(warnings.iter().any(|w| w.contains("orthographic")), "{warnings:?}");
+    // With no camera asked for, the first usable one.
+    assert_eq!(scene.default_camera().name, "zero");
 }

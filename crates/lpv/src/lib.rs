@@ -7,7 +7,7 @@
 //!
 //! ```text
 //! let lpv = Lpv::new(&device, &Settings::default(), rsm_size, width, height)?;
-//! let bindings = lpv.bind(&device, &[RsmInputs { .. }], &GBufferInputs { .. });
+//! let bindings = lpv.bind(&device, &[RsmInputs { .. }], &GBufferInputs { .. })?;
 //! // every frame:
 //! lpv.prepare(&queue, &bindings, &FrameParams { placement, rsms: &[rsm], world_from_clip })?;
 //! lpv.encode(&mut encoder, &bindings, timer.as_mut());
@@ -50,8 +50,8 @@ pub enum Preset {
 }
 
 /// The technique's settings. [`Settings::default`] is [`Preset::Default`], the combination that
-/// measured best; [`Preset::Paper`] is the 2009 paper's. The grid and iteration defaults are the
-/// paper's reference configuration in both.
+/// measured best; [`Preset::Paper`] is the 2009 paper's. Both share the grid (the paper's
+/// 32^3) and the iterations (one per cell along an axis: see [`Settings::iterations`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
     /// Cells along each axis of the volume. Higher: finer indirect light and less leaking
@@ -59,7 +59,11 @@ pub struct Settings {
     /// iteration. Default 32, the paper's.
     pub grid_resolution: u32,
     /// Propagation steps; light travels one cell per step. Higher: light reaches farther, cost
-    /// grows linearly. Default 8, the paper's.
+    /// grows linearly. Default 32, the default grid's cells per axis, so that light can cross
+    /// the volume once; set it with `grid_resolution` (the CLI's `--iterations` defaults to
+    /// `--grid`). The paper's 8 suits a volume much larger than the details it lights, one
+    /// that follows the camera through a larger world; in a volume fitted to a room it lights
+    /// only the 8 cells around each lit surface.
     pub iterations: u32,
     /// VPLs per side after downsampling the RSM (a power-of-two fraction of the RSM size).
     /// Higher: fewer merged surfels and less flicker, more injection work. Default 128.
@@ -137,7 +141,7 @@ impl Settings {
     pub fn preset(preset: Preset) -> Self {
         let paper = Self {
             grid_resolution: 32,
-            iterations: 8,
+            iterations: 32,
             injection_resolution: 128,
             normal_shift_cells: 0.5,
             light_shift_cells: 0.0,
@@ -156,6 +160,74 @@ impl Settings {
     }
 }
 
+impl Settings {
+    /// Checks every setting against its allowed range, without a GPU (what [`Lpv::new`] does
+    /// first; the adapter's limits come after, in [`Lpv::check_limits`]). Each error names the
+    /// setting and its range.
+    pub fn validate(&self) -> Result<(), LpvError> {
+        if !(2..=256).contains(&self.grid_resolution) {
+            return Err(LpvError::GridResolution(self.grid_resolution));
+        }
+        if self.iterations > 4096 {
+            return Err(LpvError::Iterations { iterations: self.iterations });
+        }
+        if self.multiple_bounces && !self.geometry_volume {
+            return Err(LpvError::BouncesNeedGeometry);
+        }
+        if !(1..=16).contains(&self.geometry_camera_downsample) {
+            return Err(LpvError::CameraDownsample(self.geometry_camera_downsample));
+        }
+        let inj = self.injection_resolution;
+        if !(1..=4096).contains(&inj) || !inj.is_power_of_two() {
+            return Err(LpvError::InjectionResolution(inj));
+        }
+        for (what, value) in [("normal shift", self.normal_shift_cells), ("light shift", self.light_shift_cells)] {
+            if !value.is_finite() {
+                return Err(LpvError::Shift { what, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// How the propagation steps are specialised on an adapter of `device_type`.
+    fn propagate_config(&self, device_type: wgpu::DeviceType) -> propagate::PropagateConfig {
+        propagate::PropagateConfig {
+            scheme: self.propagation,
+            occlusion: self.geometry_volume,
+            bounces: self.multiple_bounces,
+            half: self.half_precision_propagation,
+            luminance: self.dampening,
+            tiled: match self.propagation_kernel {
+                PropagationKernel::Auto => device_type != wgpu::DeviceType::Cpu,
+                PropagationKernel::Tiled => true,
+                PropagationKernel::Gather => false,
+            },
+        }
+    }
+}
+
+/// One GPU resource the technique allocates, with the size the adapter's limits bound.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Allocation {
+    /// A buffer bound whole as storage: at most `max_storage_buffer_binding_size` and
+    /// `max_buffer_size`.
+    Buffer { label: &'static str, bytes: u64 },
+    /// A 2D texture: each side at most `max_texture_dimension_2d`.
+    Texture2d { label: &'static str, width: u32, height: u32 },
+    /// A 3D texture of `side^3` texels: at most `max_texture_dimension_3d`.
+    Texture3d { label: &'static str, side: u32 },
+}
+
+/// Bytes of one f32 SH volume of three channels (`lpv.volume.a` and the accumulation).
+fn sh_volume_bytes(n: u32) -> u64 {
+    3 * 16 * (n as u64).pow(3)
+}
+
+/// Bytes of a per-cell f32 buffer of `per_cell` values (transmittance, face albedo).
+fn face_buffer_bytes(n: u32, per_cell: u64) -> u64 {
+    4 * per_cell * (n as u64).pow(3)
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum LpvError {
     #[error("grid resolution {0} is out of range (2 to 256)")]
@@ -164,9 +236,14 @@ pub enum LpvError {
     Iterations { iterations: u32 },
     #[error("RSM size {rsm} is not the injection resolution {injection} times a power of two")]
     RsmSize { rsm: u32, injection: u32 },
-    #[error("grid {n}^3 needs {bytes} bytes per volume buffer, adapter allows {max} per storage binding")]
-    TooLarge { n: u32, bytes: u64, max: u64 },
-    #[error("grid {n}^3 exceeds the adapter's 3D texture limit of {max}")]
+    #[error("RSM size {rsm} is out of range (at most the adapter's {max} texels per side)")]
+    RsmTooLarge { rsm: u32, max: u32 },
+    #[error(
+        "grid resolution {n} needs {bytes} bytes in one storage buffer ({label}), more than the adapter's {max}; {}",
+        match largest { Some(m) => format!("the largest grid resolution these settings fit is {m}"), None => "no grid fits".into() }
+    )]
+    BufferTooLarge { n: u32, label: &'static str, bytes: u64, max: u64, largest: Option<u32> },
+    #[error("grid resolution {n} exceeds the adapter's 3D texture limit of {max} texels per side")]
     Texture3d { n: u32, max: u32 },
     #[error("output size {width}x{height} is out of range (1 to {max})")]
     OutputSize { width: u32, height: u32, max: u32 },
@@ -176,12 +253,14 @@ pub enum LpvError {
     Placement(GridPlacement),
     #[error("{frames} RSM frames given for {bound} bound RSMs")]
     RsmCount { frames: usize, bound: usize },
-    #[error("injection shift {0} cells is not finite")]
-    NormalShift(f32),
+    #[error("{what} {value} cells is out of range (a finite number of cells)")]
+    Shift { what: &'static str, value: f32 },
     #[error("multiple bounces need the geometry volume (it is what reflects the light)")]
     BouncesNeedGeometry,
     #[error("geometry camera downsample {0} is out of range (1 to 16)")]
     CameraDownsample(u32),
+    #[error("injection resolution {0} is out of range (a power of two from 1 to 4096)")]
+    InjectionResolution(u32),
 }
 
 /// What changes from frame to frame.
@@ -272,42 +351,10 @@ impl Lpv {
         width: u32,
         height: u32,
     ) -> Result<Self, LpvError> {
+        settings.validate()?;
+        Self::check_limits(device, settings, rsm_size, width, height, 1)?;
         let n = settings.grid_resolution;
-        if !(2..=256).contains(&n) {
-            return Err(LpvError::GridResolution(n));
-        }
-        if settings.iterations > 4096 {
-            return Err(LpvError::Iterations { iterations: settings.iterations });
-        }
-        if settings.multiple_bounces && !settings.geometry_volume {
-            return Err(LpvError::BouncesNeedGeometry);
-        }
-        if !(1..=16).contains(&settings.geometry_camera_downsample) {
-            return Err(LpvError::CameraDownsample(settings.geometry_camera_downsample));
-        }
-        for shift in [settings.normal_shift_cells, settings.light_shift_cells] {
-            if !shift.is_finite() {
-                return Err(LpvError::NormalShift(shift));
-            }
-        }
-        let inj = settings.injection_resolution;
-        if inj == 0 || rsm_size < inj || !rsm_size.is_multiple_of(inj) || !(rsm_size / inj).is_power_of_two() {
-            return Err(LpvError::RsmSize { rsm: rsm_size, injection: inj });
-        }
-        let limits = device.limits();
-        let bytes = 3 * 16 * (n as u64).pow(3);
-        let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
-        if bytes > max {
-            return Err(LpvError::TooLarge { n, bytes, max });
-        }
-        if n > limits.max_texture_dimension_3d {
-            return Err(LpvError::Texture3d { n, max: limits.max_texture_dimension_3d });
-        }
-        let max2d = limits.max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max2d || height > max2d {
-            return Err(LpvError::OutputSize { width, height, max: max2d });
-        }
-
+        let bytes = sh_volume_bytes(n);
         let buffer = |label: &str| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -325,30 +372,19 @@ impl Lpv {
             util::storage_texture_target_dim(device, &format!("lpv.volume.{c}"), (size, size, size), VOLUME_FORMAT, dim)
         });
         let volume_views = [0, 1, 2, 3].map(|i| volume[i].create_view(&Default::default()));
-        let downsample = downsample::Downsample::new(device, rsm_size, inj);
+        let downsample = downsample::Downsample::new(device, rsm_size, settings.injection_resolution);
         let inject = inject::Inject::new(device, downsample.output(), &a);
         let face_buffer = |label: &str, per_cell: u64| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: 4 * per_cell * (n as u64).pow(3),
+                size: face_buffer_bytes(n, per_cell),
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         };
         let transmittance = face_buffer("lpv.geometry.transmittance", geometry::TRANSMITTANCE_PER_CELL);
         let face_albedo = face_buffer("lpv.geometry.face_albedo", geometry::FACE_ALBEDO_PER_CELL);
-        let config = propagate::PropagateConfig {
-            scheme: settings.propagation,
-            occlusion: settings.geometry_volume,
-            bounces: settings.multiple_bounces,
-            half: settings.half_precision_propagation,
-            luminance: settings.dampening,
-            tiled: match settings.propagation_kernel {
-                PropagationKernel::Auto => device.adapter_info().device_type != wgpu::DeviceType::Cpu,
-                PropagationKernel::Tiled => true,
-                PropagationKernel::Gather => false,
-            },
-        };
+        let config = settings.propagate_config(device.adapter_info().device_type);
         let propagate =
             propagate::Propagate::new(device, n, config, &a, &accum, &volume_views, &transmittance, &face_albedo);
         let geometry = geometry::Geometry::new(device, n);
@@ -370,6 +406,94 @@ impl Lpv {
         })
     }
 
+    /// Every buffer and texture that [`Lpv::new`] and [`Lpv::bind`] allocate for `settings` on
+    /// an adapter of `device_type`, with `rsm_count` RSMs bound: the list that
+    /// [`Lpv::check_limits`] checks. Sizes come from the same functions the allocations use.
+    pub fn allocations(
+        settings: &Settings,
+        device_type: wgpu::DeviceType,
+        rsm_size: u32,
+        width: u32,
+        height: u32,
+        rsm_count: usize,
+    ) -> Vec<Allocation> {
+        let n = settings.grid_resolution;
+        let config = settings.propagate_config(device_type);
+        let mut list = vec![
+            Allocation::Buffer { label: "lpv.volume.a", bytes: sh_volume_bytes(n) },
+            Allocation::Buffer { label: "lpv.volume.accum", bytes: sh_volume_bytes(n) },
+            Allocation::Buffer {
+                label: "lpv.geometry.transmittance",
+                bytes: face_buffer_bytes(n, geometry::TRANSMITTANCE_PER_CELL),
+            },
+            Allocation::Buffer {
+                label: "lpv.geometry.face_albedo",
+                bytes: face_buffer_bytes(n, geometry::FACE_ALBEDO_PER_CELL),
+            },
+            Allocation::Texture3d { label: "lpv.volume.r/g/b/luminance", side: n },
+            Allocation::Texture2d { label: "lpv.indirect", width, height },
+            Allocation::Texture2d { label: "lpv.vpl", width: rsm_size, height: rsm_size },
+        ];
+        list.extend(
+            propagate::buffer_bytes(n, config).into_iter().map(|(label, bytes)| Allocation::Buffer { label, bytes }),
+        );
+        if settings.geometry_volume {
+            list.push(Allocation::Buffer {
+                label: "lpv.geometry.volume",
+                bytes: geometry::Geometry::volume_bytes(n, rsm_count + 1),
+            });
+        }
+        list
+    }
+
+    /// Checks [`Lpv::allocations`] against `device`'s limits, so that settings the adapter
+    /// cannot hold give an [`LpvError`] before anything is allocated, never a validation error.
+    pub fn check_limits(
+        device: &wgpu::Device,
+        settings: &Settings,
+        rsm_size: u32,
+        width: u32,
+        height: u32,
+        rsm_count: usize,
+    ) -> Result<(), LpvError> {
+        let inj = settings.injection_resolution;
+        if inj == 0 || rsm_size < inj || !rsm_size.is_multiple_of(inj) || !(rsm_size / inj).is_power_of_two() {
+            return Err(LpvError::RsmSize { rsm: rsm_size, injection: inj });
+        }
+        let limits = device.limits();
+        let kind = device.adapter_info().device_type;
+        let n = settings.grid_resolution;
+        let max_buffer = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let too_large = |s: &Settings| {
+            Self::allocations(s, kind, rsm_size, width, height, rsm_count).into_iter().find_map(|a| match a {
+                Allocation::Buffer { label, bytes } if bytes > max_buffer => Some((label, bytes)),
+                _ => None,
+            })
+        };
+        if let Some((label, bytes)) = too_large(settings) {
+            let largest =
+                (2..n).rev().find(|&m| too_large(&Settings { grid_resolution: m, ..settings.clone() }).is_none());
+            return Err(LpvError::BufferTooLarge { n, label, bytes, max: max_buffer, largest });
+        }
+        for a in Self::allocations(settings, kind, rsm_size, width, height, rsm_count) {
+            match a {
+                Allocation::Texture3d { side, .. } if side > limits.max_texture_dimension_3d => {
+                    return Err(LpvError::Texture3d { n, max: limits.max_texture_dimension_3d });
+                }
+                Allocation::Texture2d { label: "lpv.indirect", width, height }
+                    if width == 0 || height == 0 || width.max(height) > limits.max_texture_dimension_2d =>
+                {
+                    return Err(LpvError::OutputSize { width, height, max: limits.max_texture_dimension_2d });
+                }
+                Allocation::Texture2d { width: side, .. } if side > limits.max_texture_dimension_2d => {
+                    return Err(LpvError::RsmTooLarge { rsm: rsm_size, max: limits.max_texture_dimension_2d });
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
     pub fn settings(&self) -> &Settings {
         &self.settings
     }
@@ -380,8 +504,16 @@ impl Lpv {
     }
 
     /// Ties the volume to the renderer's RSMs (one per light; their VPLs all go into the one
-    /// volume) and G-buffer. Remake after a resize.
-    pub fn bind(&self, device: &wgpu::Device, rsms: &[RsmInputs], gbuffer: &GBufferInputs) -> LpvBindings {
+    /// volume) and G-buffer. Remake after a resize. The geometry volume holds one layer per
+    /// RSM and one for the G-buffer: too many RSMs for the adapter's buffer limit is an error.
+    pub fn bind(
+        &self,
+        device: &wgpu::Device,
+        rsms: &[RsmInputs],
+        gbuffer: &GBufferInputs,
+    ) -> Result<LpvBindings, LpvError> {
+        let out = self.apply.output.size();
+        Self::check_limits(device, &self.settings, self.downsample.rsm_size, out.width, out.height, rsms.len())?;
         let geometry = self.settings.geometry_volume.then(|| {
             let rsm = self.downsample.rsm_size;
             let out = self.apply.output.size();
@@ -404,12 +536,12 @@ impl Lpv {
                 .collect();
             self.geometry.bind(device, &sources, &self.transmittance, &self.face_albedo)
         });
-        LpvBindings {
+        Ok(LpvBindings {
             rsms: rsms.iter().map(|r| self.downsample.bind(device, r)).collect(),
             apply: self.apply.bind(device, gbuffer, &self.volume_views),
             geometry,
             texels: cost::InputTexels::of(rsms, gbuffer),
-        }
+        })
     }
 
     /// Upload this frame's placement and matrices.

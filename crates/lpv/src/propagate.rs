@@ -89,6 +89,23 @@ impl PropagateConfig {
     }
 }
 
+/// The storage buffers of the steps for a `resolution^3` volume, `[b, c, first step, faces6]`
+/// with their labels and bytes. The ping-pong volumes have a border of one zero cell on every
+/// side (propagate.wgsl, padded_index), never written, and hold three SH vectors per cell, or in
+/// flux form six directions' rgb fluxes between steps; `faces6` is one texel unless the steps
+/// read packed six-direction transmittance.
+pub(crate) fn buffer_bytes(resolution: u32, config: PropagateConfig) -> [(&'static str, u64); 4] {
+    let per_cell = config.vector_bytes() * (resolution as u64 + 2).pow(3);
+    let between_steps = if config.flux() { 6 } else { 3 };
+    let packs_faces = config.occlusion && config.scheme == PropagationScheme::SixDirection;
+    [
+        ("lpv.volume.b", between_steps * per_cell),
+        ("lpv.volume.c", between_steps * per_cell),
+        ("lpv.volume.first_step", 3 * per_cell),
+        ("lpv.propagate.faces6", 16 * if packs_faces { (resolution as u64).pow(3) } else { 1 }),
+    ]
+}
+
 pub(crate) struct Propagate {
     /// `[first, middle, last, first and last]` steps.
     steps: [wgpu::ComputePipeline; 4],
@@ -183,7 +200,7 @@ impl Propagate {
         let pack_faces = packs_faces.then(|| pipeline("lpv.propagate.pack_faces", "pack_faces", false, false));
         let faces6 = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lpv.propagate.faces6"),
-            size: 16 * if packs_faces { (resolution as u64).pow(3) } else { 1 },
+            size: buffer_bytes(resolution, config)[3].1,
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
@@ -198,21 +215,14 @@ impl Propagate {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             })
         };
-        // A border of one zero cell on every side (propagate.wgsl, padded_index): never written.
-        // Three SH vectors per cell, or in flux form six directions' rgb fluxes between steps.
-        let per_cell = config.vector_bytes() * (resolution as u64 + 2).pow(3);
-        let buffer = |label: &str, records: u64| {
+        let [b, c, y, _] = buffer_bytes(resolution, config).map(|(label, size)| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: records * per_cell,
+                size,
                 usage: wgpu::BufferUsages::STORAGE,
                 mapped_at_creation: false,
             })
-        };
-        let between_steps = if flux { 6 } else { 3 };
-        let b = buffer("lpv.volume.b", between_steps);
-        let c = buffer("lpv.volume.c", between_steps);
-        let y = buffer("lpv.volume.first_step", 3);
+        });
         let placeholder = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lpv.propagate.placeholder"),
             size: 16,

@@ -177,7 +177,7 @@ fn downsample_and_inject(rsm: u32, injection: u32, seed: u64, lights: usize) {
     // The same RSM bound `lights` times stands for that many lights: their VPLs must add up.
     let rsm_inputs: Vec<RsmInputs> =
         (0..lights).map(|_| RsmInputs { depth: &views[0], normal: &views[1], flux: &views[2] }).collect();
-    let bindings = lpv.bind(&ctx.device, &rsm_inputs, &GBufferInputs { depth: &dv, normal: &cv, albedo: &cv });
+    let bindings = lpv.bind(&ctx.device, &rsm_inputs, &GBufferInputs { depth: &dv, normal: &cv, albedo: &cv }).unwrap();
     let frames =
         vec![
             RsmFrame { world_from_light_clip, flux_scale, light: light.as_vec4(), irradiance: glam::Vec3::ONE };
@@ -355,7 +355,7 @@ fn propagate_on_gpu(
     let lpv = Lpv::new(&ctx.device, &settings, 4, 4, 4).expect("valid settings");
     let dummy = Dummy::new(ctx);
     let (dv, cv) = (dummy.depth.create_view(&Default::default()), dummy.color.create_view(&Default::default()));
-    let bindings = lpv.bind(&ctx.device, &[], &GBufferInputs { depth: &dv, normal: &cv, albedo: &cv });
+    let bindings = lpv.bind(&ctx.device, &[], &GBufferInputs { depth: &dv, normal: &cv, albedo: &cv }).unwrap();
     lpv.prepare(&ctx.queue, &bindings, &FrameParams { placement: grid, rsms: &[], world_from_clip: Mat4::IDENTITY })
         .unwrap();
     upload_grid(ctx, &lpv, input);
@@ -544,8 +544,9 @@ fn application_matches_cpu_with(dampening: bool, seed: u64) {
     };
     let lpv = Lpv::new(&ctx.device, &settings, 4, w, h).expect("valid settings");
     let gviews = [&depth_tex, &normal_tex, &albedo_tex].map(|t| t.create_view(&Default::default()));
-    let bindings =
-        lpv.bind(&ctx.device, &[], &GBufferInputs { depth: &gviews[0], normal: &gviews[1], albedo: &gviews[2] });
+    let bindings = lpv
+        .bind(&ctx.device, &[], &GBufferInputs { depth: &gviews[0], normal: &gviews[1], albedo: &gviews[2] })
+        .unwrap();
     lpv.prepare(&ctx.queue, &bindings, &FrameParams { placement: grid, rsms: &[], world_from_clip }).unwrap();
     upload_grid(&ctx, &lpv, &random_volume(&mut rng, n));
     let mut enc = ctx.device.create_command_encoder(&Default::default());
@@ -772,11 +773,13 @@ fn geometry_scene(seed: u64, camera: (u32, u32), downsample: u32) -> GeometrySce
     };
     let textures: Vec<wgpu::Texture> = tex(&rsm).into_iter().chain(tex(&cam)).collect();
     let v: Vec<wgpu::TextureView> = textures.iter().map(|t| t.create_view(&Default::default())).collect();
-    let bindings = lpv.bind(
-        &ctx.device,
-        &[RsmInputs { depth: &v[0], normal: &v[1], flux: &v[2] }],
-        &GBufferInputs { depth: &v[3], normal: &v[4], albedo: &v[5] },
-    );
+    let bindings = lpv
+        .bind(
+            &ctx.device,
+            &[RsmInputs { depth: &v[0], normal: &v[1], flux: &v[2] }],
+            &GBufferInputs { depth: &v[3], normal: &v[4], albedo: &v[5] },
+        )
+        .unwrap();
     let frames = [RsmFrame {
         world_from_light_clip: rsm.world_from_clip,
         flux_scale: 1.0,
