@@ -255,8 +255,9 @@ pub fn geometry_inject(c: &CostInputs) -> PassCost {
 }
 
 /// `lpv.geometry_resolve`: every source's geometry volume (6 values per geometry cell) and the
-/// albedo volume (4) read once; per cell the 15 face transmittances and 3 face albedos written
-/// once. Arithmetic per cell, for each of 3 axes and 5 directions: the direction (a
+/// albedo volume (4) read once; per cell of the `(n + 1)^3` face buffers the 15 face
+/// transmittances and 3 face albedos written once. Arithmetic per face of the volume, for each
+/// of 5 directions: the direction (a
 /// normalization and 3 FMA), its band-0/2 basis (15), per source four 6-term blocking dot
 /// products (1 multiply, 5 FMA: 11 each), their sum and its scaling (3 adds, a dot, a divide,
 /// a max); per axis the albedo sum (12 adds) and its normalization (3 divides); and the
@@ -266,9 +267,12 @@ pub fn geometry_resolve(c: &CostInputs) -> PassCost {
     let geometry_cells = (c.settings.grid_resolution as u64 + 1).pow(3);
     let sources = c.rsm_count as u64 + 1;
     let read = geometry_cells * (sources * 6 + 4) * e.geometry_value;
-    let written = cells(c) * (15 * e.transmittance + 3 * e.face_albedo);
+    // The face buffers cover (n + 1)^3 cells, all written; the faces of the volume, 3 n^2 (n + 1),
+    // computed (the others are set to fully transmissive).
+    let n = c.settings.grid_resolution as u64;
+    let written = geometry_cells * (15 * e.transmittance + 3 * e.face_albedo);
     let per_direction = NORMALIZE3 + 3 * 2 + 15 + sources * (4 * 11 + 3 + DOT3 + 1 + 1) + 1;
-    let flops = cells(c) * 3 * (5 * per_direction + 12 + 3);
+    let flops = 3 * n * n * (n + 1) * (5 * per_direction + 12 + 3);
     PassCost { label: "lpv.geometry_resolve", bytes_read: read, bytes_written: written, flops }
 }
 

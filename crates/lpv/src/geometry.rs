@@ -262,7 +262,8 @@ impl Geometry {
     pub fn dispatch_resolve(&self, pass: &mut wgpu::ComputePass, binding: &GeometryBinding) {
         pass.set_pipeline(&self.resolve);
         pass.set_bind_group(0, &binding.resolve_group, &[]);
-        let g = util::workgroups(self.resolution, 4);
+        // Cells 0 to n: the last layer holds the faces on the volume's plus boundary.
+        let g = util::workgroups(self.resolution + 1, 4);
         pass.dispatch_workgroups(g, g, g);
     }
 }

@@ -265,7 +265,7 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
         let b = vec4<f32>(sh6_dot(c, basis1), sh6_dot(c, basis2), sh6_dot(c, basis3), sh6_dot(c, basis4));
         slanted = max(slanted, b * scale);
     }
-    let out = grid_index(g, vec3<i32>(id)) * 15u + axis * 5u;
+    let out = face_index(g, vec3<i32>(id)) * 15u + axis * 5u;
     transmittance[out] = 1.0 - clamp(straight, 0.0, 1.0);
     let t = vec4<f32>(1.0) - clamp(slanted, vec4<f32>(0.0), vec4<f32>(1.0));
     transmittance[out + 1u] = t.x;
@@ -277,15 +277,29 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
     if sum.w > 0.0 {
         rgb = sum.rgb / sum.w;
     }
-    face_albedo[grid_index(g, vec3<i32>(id)) * 3u + axis] = vec4<f32>(rgb, 0.0);
+    face_albedo[face_index(g, vec3<i32>(id)) * 3u + axis] = vec4<f32>(rgb, 0.0);
 }
 
 @compute @workgroup_size(4, 4, 4)
 fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
-    if any(id >= vec3<u32>(resolve_params.grid.resolution)) {
+    // Cells 0 to n: a cell at n along an axis holds only the face normal to it, the volume's
+    // plus boundary, whose four corners lie in the geometry volume's (n + 1)^3 cells.
+    let n = resolve_params.grid.resolution;
+    if any(id > vec3<u32>(n)) {
         return;
     }
-    resolve_face(id, 0u);
-    resolve_face(id, 1u);
-    resolve_face(id, 2u);
+    let inside = id < vec3<u32>(n);
+    let holds = vec3<bool>(inside.y && inside.z, inside.z && inside.x, inside.x && inside.y);
+    for (var axis = 0u; axis < 3u; axis++) {
+        if holds[axis] {
+            resolve_face(id, axis);
+        } else {
+            // Not a face of the volume: fully transmissive, no albedo (as the CPU reference).
+            let out = face_index(resolve_params.grid, vec3<i32>(id)) * 15u + axis * 5u;
+            for (var k = 0u; k < 5u; k++) {
+                transmittance[out + k] = 1.0;
+            }
+            face_albedo[face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis] = vec4<f32>(0.0);
+        }
+    }
 }

@@ -223,9 +223,10 @@ fn sh_volume_bytes(n: u32) -> u64 {
     3 * 16 * (n as u64).pow(3)
 }
 
-/// Bytes of a per-cell f32 buffer of `per_cell` values (transmittance, face albedo).
+/// Bytes of a per-cell f32 buffer of `per_cell` values (transmittance, face albedo) over
+/// `(n + 1)^3` cells: the last layer along each axis holds the volume's plus boundary faces.
 fn face_buffer_bytes(n: u32, per_cell: u64) -> u64 {
-    4 * per_cell * (n as u64).pow(3)
+    4 * per_cell * (n as u64 + 1).pow(3)
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -325,9 +326,11 @@ pub struct Lpv {
     inject: inject::Inject,
     propagate: propagate::Propagate,
     geometry: geometry::Geometry,
-    /// `[cell][axis][5]` f32, written by `lpv.geometry_resolve`, read by `lpv.propagate`.
+    /// `[cell][axis][5]` f32 over `(n + 1)^3` cells, written by `lpv.geometry_resolve`, read
+    /// by `lpv.propagate`.
     transmittance: wgpu::Buffer,
-    /// `[cell][axis]` rgba f32, written by `lpv.geometry_resolve`, read by `lpv.propagate`.
+    /// `[cell][axis]` rgba f32 over `(n + 1)^3` cells, written by `lpv.geometry_resolve`, read
+    /// by `lpv.propagate`.
     face_albedo: wgpu::Buffer,
     apply: apply::Apply,
     /// Ping-pong propagation buffers (`a` also receives injection) and the accumulation.

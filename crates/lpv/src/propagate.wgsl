@@ -238,7 +238,7 @@ fn gather(acc: ptr<function, Rgb>, cell: vec3<i32>, lt: vec3<u32>, o: u32, k: u3
             return;
         }
         // The shared face belongs to the cell on its plus side.
-        let owner = select(o, grid_index(params.grid, nb), k % 2u == 1u);
+        let owner = select(face_index(params.grid, cell), face_index(params.grid, nb), k % 2u == 1u);
         slots = owner * 15u + (k / 2u) * 5u;
     }
     for (var f = 0u; f < FACES; f++) {
@@ -260,12 +260,11 @@ fn gather(acc: ptr<function, Rgb>, cell: vec3<i32>, lt: vec3<u32>, o: u32, k: u3
 // Multiple bounces: what this cell (SH h) sends through its faces towards cell + d that they
 // block comes back into it, times the face's albedo, as a lobe pointing back. `t`: the
 // straight-through transmittance of that face (six directions).
-fn reflect_back(acc: ptr<function, Rgb>, h: Rgb, cell: vec3<i32>, o: u32, k: u32, d: vec3<i32>, t: f32) {
-    let nb = cell + d;
-    if !grid_contains(params.grid, nb) {
-        return;
-    }
-    let owner = select(o, grid_index(params.grid, nb), k % 2u == 0u);
+fn reflect_back(acc: ptr<function, Rgb>, h: Rgb, cell: vec3<i32>, k: u32, d: vec3<i32>, t: f32) {
+    // The face crossed belongs to the cell on its plus side: cell + d (up to n, the volume's
+    // plus boundary) when d points along +axis, else this cell. Faces on the boundary reflect
+    // too (a wall on the volume's face is where light leaves it).
+    let owner = select(face_index(params.grid, cell), face_index(params.grid, cell + d), k % 2u == 0u);
     let slots = owner * 15u + (k / 2u) * 5u;
     var blocked = vec3<f32>(0.0);
     for (var f = 0u; f < FACES; f++) {
@@ -341,12 +340,12 @@ fn propagate(
     if OCCLUSION && BOUNCES {
         // Light leaving along d crosses the face on the plus side of d's axis when d points
         // along +axis.
-        reflect_back(&acc, here, cell, o, 0u, vec3<i32>(1, 0, 0), tx.y);
-        reflect_back(&acc, here, cell, o, 1u, vec3<i32>(-1, 0, 0), tx.x);
-        reflect_back(&acc, here, cell, o, 2u, vec3<i32>(0, 1, 0), ty.y);
-        reflect_back(&acc, here, cell, o, 3u, vec3<i32>(0, -1, 0), ty.x);
-        reflect_back(&acc, here, cell, o, 4u, vec3<i32>(0, 0, 1), tz.y);
-        reflect_back(&acc, here, cell, o, 5u, vec3<i32>(0, 0, -1), tz.x);
+        reflect_back(&acc, here, cell, 0u, vec3<i32>(1, 0, 0), tx.y);
+        reflect_back(&acc, here, cell, 1u, vec3<i32>(-1, 0, 0), tx.x);
+        reflect_back(&acc, here, cell, 2u, vec3<i32>(0, 1, 0), ty.y);
+        reflect_back(&acc, here, cell, 3u, vec3<i32>(0, -1, 0), ty.x);
+        reflect_back(&acc, here, cell, 4u, vec3<i32>(0, 0, 1), tz.y);
+        reflect_back(&acc, here, cell, 5u, vec3<i32>(0, 0, -1), tz.x);
     }
     let po = padded_index(cell);
     let padded = padded_count();
@@ -448,7 +447,7 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 // Six-direction occlusion: the straight-through transmittance (slot 0) of each cell's six
-// faces into one vec4 per cell. A face on the volume's outer boundary is never crossed.
+// faces into one vec4 per cell (the plus faces of the last layer are the volume's boundary).
 @compute @workgroup_size(8, 4, 2)
 fn pack_faces(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = params.grid.resolution;
@@ -460,11 +459,8 @@ fn pack_faces(@builtin(global_invocation_id) id: vec3<u32>) {
     var packed = vec4<u32>(0u);
     for (var axis = 0u; axis < 3u; axis++) {
         let e = vec3<i32>(vec3<u32>(axis) == vec3<u32>(0u, 1u, 2u));
-        let minus = transmittance[o * 15u + axis * 5u];
-        var plus = 1.0;
-        if grid_contains(params.grid, cell + e) {
-            plus = transmittance[grid_index(params.grid, cell + e) * 15u + axis * 5u];
-        }
+        let minus = transmittance[face_index(params.grid, cell) * 15u + axis * 5u];
+        let plus = transmittance[face_index(params.grid, cell + e) * 15u + axis * 5u];
         packed[axis] = pack2x16unorm(vec2<f32>(minus, plus));
     }
     faces6[o] = packed;

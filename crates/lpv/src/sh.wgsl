@@ -62,6 +62,14 @@ fn grid_index(g: Grid, c: vec3<i32>) -> u32 {
     return u32(c.x) + n * (u32(c.y) + n * u32(c.z));
 }
 
+// Index of cell c (0 to n along each axis) in the face buffers (transmittance, face albedo):
+// (n + 1)^3 cells, so that the faces on the volume's plus boundary (the minus faces of cells at
+// n) are stored too.
+fn face_index(g: Grid, c: vec3<i32>) -> u32 {
+    let m = g.resolution + 1u;
+    return u32(c.x) + m * (u32(c.y) + m * u32(c.z));
+}
+
 // Bands 0 and 2 of the real SH basis, [Y0,0, Y2,-2, Y2,-1, Y2,0] and [Y2,1, Y2,2, 0, 0]: the
 // geometry volume's two-sided blocking (see sh.rs, sh6_basis).
 const SH_C2: f32 = 1.0925484305920792;    // sqrt(15 / pi) / 2

@@ -946,11 +946,12 @@ fn occluded_propagation_matches_cpu_with(bounces: bool) {
         let input = random_volume(&mut rng, n);
         let t = reference::geometry::FaceTransmittance {
             resolution: n,
-            cells: (0..n.pow(3)).map(|_| [[(); 5]; 3].map(|f| f.map(|_| rng.random_range(0.0..1.0)))).collect(),
+            // (n + 1)^3: the last layer along each axis holds the volume's plus boundary faces.
+            cells: (0..(n + 1).pow(3)).map(|_| [[(); 5]; 3].map(|f| f.map(|_| rng.random_range(0.0..1.0)))).collect(),
         };
         let albedo = reference::geometry::FaceAlbedo {
             resolution: n,
-            cells: (0..n.pow(3))
+            cells: (0..(n + 1).pow(3))
                 .map(|_| {
                     [(); 3].map(|_| {
                         DVec3::new(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0), rng.random_range(0.0..1.0))

@@ -204,7 +204,9 @@ pub fn blocking_directions(axis: usize) -> [DVec3; 5] {
 }
 
 /// Per light-volume cell `c`, the transmittance of the three faces on its minus sides (the face
-/// between `c - e_axis` and `c`), for the five [`blocking_directions`].
+/// between `c - e_axis` and `c`), for the five [`blocking_directions`]. Over `(n + 1)^3` cells
+/// (index `x + (n + 1) (y + (n + 1) z)`): a cell at `n` along an axis holds the face normal to
+/// that axis on the volume's plus boundary (its other faces stay fully transmissive).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FaceTransmittance {
     pub resolution: u32,
@@ -221,13 +223,13 @@ pub struct FaceTransmittance {
 /// one minus that.
 pub fn face_transmittance(gv: &GeometryVolume, resolution: u32) -> FaceTransmittance {
     let n = resolution as i32;
-    let mut out = FaceTransmittance { resolution, cells: vec![[[1.0; 5]; 3]; (resolution as usize).pow(3)] };
-    for z in 0..n {
-        for y in 0..n {
-            for x in 0..n {
+    let mut out = FaceTransmittance { resolution, cells: vec![[[1.0; 5]; 3]; (resolution as usize + 1).pow(3)] };
+    for z in 0..=n {
+        for y in 0..=n {
+            for x in 0..=n {
                 let c = IVec3::new(x, y, z);
-                let i = (x + n * (y + n * z)) as usize;
-                for axis in 0..3 {
+                let i = face_cell(n, c);
+                for axis in boundary_axes(n, c) {
                     let (e1, e2) = (unit(axis + 1), unit(axis + 2));
                     let corners = [c, c + e1, c + e2, c + e1 + e2].map(|k| gv.index(k).expect("k <= n"));
                     for (d, w) in blocking_directions(axis).into_iter().enumerate() {
@@ -247,7 +249,7 @@ pub fn face_transmittance(gv: &GeometryVolume, resolution: u32) -> FaceTransmitt
 
 /// Per light-volume cell, the albedo of the surfaces on the three faces on its minus sides:
 /// the area-weighted mean over the four geometry cells around each face centre (zero where
-/// no surfel with a known albedo lies).
+/// no surfel with a known albedo lies). Over `(n + 1)^3` cells, as [`FaceTransmittance`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct FaceAlbedo {
     pub resolution: u32,
@@ -256,12 +258,12 @@ pub struct FaceAlbedo {
 
 pub fn face_albedo(gv: &GeometryVolume, resolution: u32) -> FaceAlbedo {
     let n = resolution as i32;
-    let mut out = FaceAlbedo { resolution, cells: vec![[DVec3::ZERO; 3]; (resolution as usize).pow(3)] };
-    for z in 0..n {
-        for y in 0..n {
-            for x in 0..n {
+    let mut out = FaceAlbedo { resolution, cells: vec![[DVec3::ZERO; 3]; (resolution as usize + 1).pow(3)] };
+    for z in 0..=n {
+        for y in 0..=n {
+            for x in 0..=n {
                 let c = IVec3::new(x, y, z);
-                for axis in 0..3 {
+                for axis in boundary_axes(n, c) {
                     let (e1, e2) = (unit(axis + 1), unit(axis + 2));
                     let mut sum = [0.0; 4];
                     for k in [c, c + e1, c + e2, c + e1 + e2] {
@@ -271,13 +273,24 @@ pub fn face_albedo(gv: &GeometryVolume, resolution: u32) -> FaceAlbedo {
                         }
                     }
                     if sum[3] > 0.0 {
-                        out.cells[(x + n * (y + n * z)) as usize][axis] = DVec3::new(sum[0], sum[1], sum[2]) / sum[3];
+                        out.cells[face_cell(n, c)][axis] = DVec3::new(sum[0], sum[1], sum[2]) / sum[3];
                     }
                 }
             }
         }
     }
     out
+}
+
+/// Index of cell `c` (0 to `n` per axis) in the face arrays of `(n + 1)^3` cells.
+fn face_cell(n: i32, c: IVec3) -> usize {
+    (c.x + (n + 1) * (c.y + (n + 1) * c.z)) as usize
+}
+
+/// The axes whose minus face cell `c` (0 to `n` per axis) holds: those along which the other
+/// two coordinates lie inside the volume (a face of the volume's interior or boundary).
+fn boundary_axes(n: i32, c: IVec3) -> impl Iterator<Item = usize> {
+    (0..3).filter(move |&a| c[(a + 1) % 3] < n && c[(a + 2) % 3] < n)
 }
 
 fn unit(axis: usize) -> IVec3 {
@@ -311,7 +324,7 @@ pub struct Occlusion<'a> {
 }
 
 fn slot_value<T: Copy>(cells: &[[T; 3]], n: i32, owner: IVec3, axis: usize) -> T {
-    cells[(owner.x + n * (owner.y + n * owner.z)) as usize][axis]
+    cells[face_cell(n, owner)][axis]
 }
 
 /// One propagation step ([`super::propagate_step_with`]) with every face's flux multiplied by
@@ -344,10 +357,8 @@ pub fn propagate_step_occluded(src: &ShGrid, scheme: PropagationScheme, occlusio
                 // back into it, times the face's albedo, as a lobe pointing back along -d.
                 if let Some(Occlusion { transmittance, albedo: Some(albedo) }) = occlusion {
                     let here = src.get(c).expect("c is inside by construction");
+                    // Faces on the volume's boundary too: a wall there is where light leaves.
                     for (d, fs) in &faces {
-                        if src.get(c + *d).is_none() {
-                            continue; // the volume's outer faces are not stored
-                        }
                         let mut blocked = DVec3::ZERO;
                         for &(w, omega, axis) in fs {
                             let (owner, a, k) = transmittance_slot(c + *d, *d, axis);
@@ -653,12 +664,19 @@ mod tests {
     /// A box of cells `[2, 6)^3` in a 9^3 volume whose walls block everything and reflect
     /// `albedo` of it; a source inside.
     fn closed_box(albedo: f64) -> (ShGrid, FaceTransmittance, FaceAlbedo) {
-        let n = 9;
-        let inside = |c: IVec3| c.cmpge(IVec3::splat(2)).all() && c.cmplt(IVec3::splat(6)).all();
-        let mut t = FaceTransmittance { resolution: n, cells: vec![[[1.0; 5]; 3]; 729] };
-        let mut a = FaceAlbedo { resolution: n, cells: vec![[DVec3::ZERO; 3]; 729] };
-        for i in 0..729 {
-            let c = IVec3::new(i % 9, (i / 9) % 9, i / 81);
+        walled_box(9, 2, 6, albedo)
+    }
+
+    /// A box of cells `[lo, hi)^3` in an `n^3` volume whose walls block everything and reflect
+    /// `albedo` of it; a source inside, next to the wall at `x = lo`.
+    fn walled_box(n: u32, lo: i32, hi: i32, albedo: f64) -> (ShGrid, FaceTransmittance, FaceAlbedo) {
+        let inside = |c: IVec3| c.cmpge(IVec3::splat(lo)).all() && c.cmplt(IVec3::splat(hi)).all();
+        let m = n as i32 + 1;
+        let len = (m * m * m) as usize;
+        let mut t = FaceTransmittance { resolution: n, cells: vec![[[1.0; 5]; 3]; len] };
+        let mut a = FaceAlbedo { resolution: n, cells: vec![[DVec3::ZERO; 3]; len] };
+        for i in 0..m * m * m {
+            let c = IVec3::new(i % m, (i / m) % m, i / (m * m));
             for axis in 0..3 {
                 if inside(c) != inside(c - unit(axis)) {
                     t.cells[i as usize][axis] = [0.0; 5];
@@ -668,9 +686,26 @@ mod tests {
         }
         let mut src = ShGrid::zeros(n);
         let lobe = sh::sh_project_cosine_lobe(DVec3::new(0.3, -0.5, 0.8).normalize());
-        // Next to the wall at x = 2, so that the first step already meets it.
-        src.cells[grid(n).cell_index(IVec3::new(2, 4, 3))] = [lobe, lobe.map(|v| 0.5 * v), lobe.map(|v| 0.2 * v)];
+        // Next to the wall at x = lo, so that the first step already meets it.
+        let at = IVec3::new(lo, (lo + hi) / 2, (lo + hi - 1) / 2);
+        src.cells[grid(n).cell_index(at)] = [lobe, lobe.map(|v| 0.5 * v), lobe.map(|v| 0.2 * v)];
         (src, t, a)
+    }
+
+    #[test]
+    fn white_walls_on_the_volume_boundary_keep_all_the_flux() {
+        // The walls are the volume's own faces (a room the volume is fitted to): light that
+        // reaches them must come back, not leave the volume.
+        for scheme in [PropagationScheme::SixDirection, PropagationScheme::FiveFace] {
+            let (src, t, a) = walled_box(4, 0, 4, 1.0);
+            let occlusion = Occlusion { transmittance: &t, albedo: Some(&a) };
+            let mut cur = src.clone();
+            for step in 0..6 {
+                cur = propagate_step_occluded(&cur, scheme, Some(occlusion));
+                let (got, want) = (cur.total_flux(), src.total_flux());
+                assert!((got - want).abs().max_element() < 1e-12, "{scheme:?} step {step}: flux {got}, want {want}");
+            }
+        }
     }
 
     #[test]
