@@ -59,7 +59,7 @@ pub(crate) fn run(args: &BenchArgs) -> Result<()> {
             bail!("--json {} is a folder; give a file name", path.display());
         }
     }
-    let (settings, ctx) = args.technique.settings_and_gpu(args.width, args.height)?;
+    let (settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
     let (scene, camera) = args.view.load()?;
     let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, MAX_SPANS).ok_or_else(|| {
         anyhow::anyhow!("adapter '{}' has no timestamp queries, which lpv bench needs", ctx.info.name)

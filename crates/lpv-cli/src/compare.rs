@@ -73,6 +73,21 @@ pub fn metrics_of(ours: &[[f32; 3]], reference: &[[f32; 3]], mask: &[bool], name
     }
 }
 
+/// Mean luminance of each of `bands` equal vertical strips of a `width`-wide image, left to
+/// right, over all their pixels: how far across the picture the light reaches.
+pub fn column_means(img: &[[f32; 3]], width: usize, bands: usize) -> Vec<f64> {
+    let (mut sum, mut count) = (vec![0.0f64; bands], vec![0usize; bands]);
+    for (i, p) in img.iter().enumerate() {
+        let b = (i % width) * bands / width;
+        sum[b] += luminance(*p) as f64;
+        count[b] += 1;
+    }
+    sum.iter().zip(&count).map(|(s, &n)| if n > 0 { s / n as f64 } else { 0.0 }).collect()
+}
+
+/// Strips of [`column_means`] in the report.
+pub const COLUMN_BANDS: usize = 5;
+
 /// Blue (ours too dark) - white - red (too bright), by the luminance error relative to the
 /// reference's mean over the mask: full colour at +-100 %; black outside the mask.
 pub fn error_image(ours: &[[f32; 3]], reference: &[[f32; 3]], mask: &[bool]) -> Vec<u8> {
@@ -122,6 +137,7 @@ fn load_mask(ref_dir: &Path, width: u32, height: u32) -> Result<Vec<bool>> {
 /// `error_indirect.png` into `ours_dir`.
 pub fn run(ours_dir: &Path, ref_dir: &Path, json: bool) -> Result<()> {
     let mut results: Vec<(&str, Metrics)> = Vec::new();
+    let mut columns: Option<(Vec<f64>, Vec<f64>)> = None;
     let mut mask: Option<Vec<bool>> = None;
     let mut errors = Vec::new();
     for (key, ours_name, ref_name) in [
@@ -156,6 +172,10 @@ pub fn run(ours_dir: &Path, ref_dir: &Path, json: bool) -> Result<()> {
         }
         results.push((key, metrics));
         if key == "indirect" {
+            columns = Some((
+                column_means(&ours, ow as usize, COLUMN_BANDS),
+                column_means(&reference, rw as usize, COLUMN_BANDS),
+            ));
             // Split by the reference's direct light: where self-illumination and reach show.
             let (_, _, ref_direct) = read_exr(&ref_dir.join("direct.exr"))?;
             let lit: Vec<bool> = ref_direct.iter().zip(&m).map(|(d, &m)| m && luminance(*d) > 0.0).collect();
@@ -176,6 +196,9 @@ pub fn run(ours_dir: &Path, ref_dir: &Path, json: bool) -> Result<()> {
         for (key, m) in &results {
             obj.insert(key.to_string(), serde_json::to_value(m)?);
         }
+        if let Some((o, r)) = &columns {
+            obj.insert("indirect_columns".into(), serde_json::json!({ "ours": o, "reference": r }));
+        }
         println!("{}", serde_json::Value::Object(obj));
     } else {
         println!(
@@ -194,6 +217,12 @@ pub fn run(ours_dir: &Path, ref_dir: &Path, json: bool) -> Result<()> {
                 m.reference,
                 if m.non_finite > 0 { format!(" ({} non-finite pixels)", m.non_finite) } else { String::new() }
             );
+        }
+        if let Some((o, r)) = &columns {
+            let row = |v: &[f64]| v.iter().map(|x| format!("{x:>9.5}")).collect::<Vec<_>>().join(" ");
+            println!("indirect luminance per fifth of the width, left to right (all pixels):");
+            println!("  ours      {}", row(o));
+            println!("  reference {}", row(r));
         }
         println!(
             "{} pixels in the mask; error images: {}",
@@ -227,6 +256,16 @@ mod tests {
         assert!((m.rel_mae - 0.5).abs() < 1e-6, "{m:?}");
         assert!((m.rel_rmse - 0.5f64.sqrt()).abs() < 1e-6, "{m:?}");
         assert_eq!((m.pixels, m.non_finite), (2, 1));
+    }
+
+    #[test]
+    fn column_means_split_the_width_evenly() {
+        // 10 x 2 image whose value is its column index: fifths average columns (0, 1), (2, 3), ...
+        let img: Vec<[f32; 3]> = (0..20).map(|i| [(i % 10) as f32; 3]).collect();
+        let m = column_means(&img, 10, 5);
+        for (b, v) in m.iter().enumerate() {
+            assert!((v - (2 * b) as f64 - 0.5).abs() < 1e-5, "band {b}: {v}");
+        }
     }
 
     #[test]

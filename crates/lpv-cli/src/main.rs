@@ -168,9 +168,16 @@ impl TechniqueArgs {
         Ok(settings)
     }
 
-    /// [`TechniqueArgs::settings`], then the GPU, and the settings checked against its limits:
-    /// all before the scene loads, so that a refused setting costs no loading time.
-    pub(crate) fn settings_and_gpu(&self, width: u32, height: u32) -> Result<(RenderSettings, GpuContext)> {
+    /// The camera flags of `view` and [`TechniqueArgs::settings`] checked, then the GPU started
+    /// and the settings checked against its limits: all before the scene loads, so that a
+    /// refused setting costs no loading time.
+    pub(crate) fn settings_and_gpu(
+        &self,
+        view: &SceneArgs,
+        width: u32,
+        height: u32,
+    ) -> Result<(RenderSettings, GpuContext)> {
+        view.check()?;
         let settings = self.settings(width, height)?;
         let stage = progress::Stage::start("starting the GPU");
         let ctx = gpu()?;
@@ -245,6 +252,19 @@ pub(crate) struct SceneArgs {
 }
 
 impl SceneArgs {
+    /// Checks the camera flags that need no scene: run before anything loads.
+    pub(crate) fn check(&self) -> Result<()> {
+        if !(self.fov.is_finite() && self.fov > 0.0 && self.fov < 180.0) {
+            bail!("--fov {} is out of range (strictly between 0 and 180 degrees)", self.fov);
+        }
+        if let (Some(eye), Some(target)) = (self.eye, self.target) {
+            if eye == target {
+                bail!("--eye and --target are the same point ({eye}); the camera needs a direction");
+            }
+        }
+        Ok(())
+    }
+
     /// The scene with the command line's lights, and the camera to use (`None`: the
     /// scene's first, or one fitted to its bounds).
     fn load(&self) -> Result<(Scene, Option<lpv_scene::Camera>)> {
@@ -378,9 +398,11 @@ fn main() {
     let result = match cli.command {
         Command::Render(args) => render(&args),
         Command::Tonemap(args) => output::tonemap(&args.input, &args.output, args.exposure),
-        Command::Export(args) => {
-            args.view.load().and_then(|(scene, camera)| export::write(&scene, camera.as_ref(), &args.out))
-        }
+        Command::Export(args) => args
+            .view
+            .check()
+            .and_then(|_| args.view.load())
+            .and_then(|(scene, camera)| export::write(&scene, camera.as_ref(), &args.out)),
         Command::Compare(args) => compare::run(&args.ours, &args.reference, args.json),
         Command::Stability(args) => stability::run(&args),
         Command::Bench(args) => bench::run(&args),
@@ -498,7 +520,7 @@ fn render(args: &RenderArgs) -> Result<()> {
             bail!("--exposure {e} is out of range (a positive number)");
         }
     }
-    let (settings, ctx) = args.technique.settings_and_gpu(args.width, args.height)?;
+    let (settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
     let (scene, camera) = args.view.load()?;
     let stage = progress::Stage::start("building the renderer (pipelines, scene upload)");
     let mut renderer = Renderer::new(&ctx, &scene, &settings)?;

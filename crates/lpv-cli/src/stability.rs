@@ -57,7 +57,7 @@ struct Runs {
 }
 
 fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::RenderSettings, String)> {
-    let (mut settings, ctx) = args.technique.settings_and_gpu(args.width, args.height)?;
+    let (mut settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
     settings.stabilize = stabilize;
     let (scene, camera) = args.view.load()?;
     let mut r = Renderer::new(&ctx, &scene, &settings)?;

@@ -159,7 +159,11 @@ fn absurd_settings_are_one_line_errors_that_name_the_setting_and_its_range() {
     assert_one_line_failure(&["render", "--frames", "100000"], &[], "--frames 100000 is out of range");
     assert_one_line_failure(&["render", "--max-cell", "0"], &[], "maximum cell size 0 m is out of range");
     assert_one_line_failure(&["render", "--eye", "0,0,1", "--target", "0,0,1"], &[], "same point");
-    assert_one_line_failure(&["render", "--eye", "0,0,1", "--target", "0,0,0", "--fov", "180"], &[], "field of view");
+    assert_one_line_failure(
+        &["render", "--eye", "0,0,1", "--target", "0,0,0", "--fov", "180"],
+        &[],
+        "--fov 180 is out of range",
+    );
     assert_one_line_failure(&["render", "--exposure", "-1"], &[], "--exposure");
     assert_one_line_failure(&["render", "--multiple-bounces", "on", "--occlusion", "off"], &[], "geometry volume");
     assert_one_line_failure(&["render", "--light-shift", "inf"], &[], "light shift inf cells is out of range");
@@ -222,6 +226,9 @@ fn settings_are_refused_before_the_scene_loads() {
         (&["--width", "0"], "image size 0x720"),
         (&["--multiple-bounces", "on", "--occlusion", "off"], "geometry volume"),
         (&["--frames", "0"], "--frames 0"),
+        (&["--eye", "0,0,1", "--target", "0,0,1"], "same point"),
+        (&["--eye", "0,0,1", "--target", "0,0,0", "--fov", "180"], "--fov 180 is out of range"),
+        (&["--exposure", "0"], "--exposure 0 is out of range"),
     ] {
         let mut full = vec!["render", scene];
         full.extend_from_slice(args);
