@@ -125,6 +125,12 @@ pub(crate) struct TechniqueArgs {
     /// Default: the preset's.
     #[arg(long, value_enum)]
     occlusion: Option<Toggle>,
+    /// How the geometry volume's surfels block light by direction: `squared-cosine` (exact
+    /// for a single plane: light runs along floors and walls unblocked) or `abs-cosine`
+    /// (Kaplanyan and Dachsbacher 2010: a surface blocks 3/16 of the light in its own plane).
+    /// Default: the preset's.
+    #[arg(long, value_enum)]
+    occlusion_model: Option<OcclusionModelArg>,
     /// Directional-derivative dampening of the lookup: on or off. Default: the preset's.
     #[arg(long, value_enum)]
     dampening: Option<Toggle>,
@@ -158,6 +164,11 @@ impl TechniqueArgs {
                 Some(Propagation::Five) => lpv::PropagationScheme::FiveFace,
             },
             geometry_volume: on(self.occlusion, base.geometry_volume),
+            occlusion_model: match self.occlusion_model {
+                None => base.occlusion_model,
+                Some(OcclusionModelArg::SquaredCosine) => lpv::OcclusionModel::SquaredCosine,
+                Some(OcclusionModelArg::AbsCosine) => lpv::OcclusionModel::AbsCosine,
+            },
             dampening: on(self.dampening, base.dampening),
             multiple_bounces: on(self.multiple_bounces, base.multiple_bounces),
             light_shift_cells: self.light_shift.unwrap_or(base.light_shift_cells),
@@ -197,6 +208,10 @@ fn settings_json(s: &lpv::Settings) -> serde_json::Value {
             lpv::PropagationScheme::FiveFace => "five",
         },
         "occlusion": s.geometry_volume,
+        "occlusion_model": match s.occlusion_model {
+            lpv::OcclusionModel::SquaredCosine => "squared-cosine",
+            lpv::OcclusionModel::AbsCosine => "abs-cosine",
+        },
         "dampening": s.dampening,
         "multiple_bounces": s.multiple_bounces,
         "normal_shift_cells": s.normal_shift_cells,
@@ -217,6 +232,12 @@ enum PresetArg {
 enum Propagation {
     Six,
     Five,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum OcclusionModelArg {
+    SquaredCosine,
+    AbsCosine,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

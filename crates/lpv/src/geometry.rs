@@ -108,7 +108,7 @@ pub(crate) struct Geometry {
 }
 
 impl Geometry {
-    pub fn new(device: &wgpu::Device, resolution: u32) -> Self {
+    pub fn new(device: &wgpu::Device, resolution: u32, model: crate::OcclusionModel) -> Self {
         let module = util::shader(device, "lpv.geometry", include_str!("geometry.wgsl"));
         let inject_layout = util::layout(
             device,
@@ -126,8 +126,17 @@ impl Geometry {
             "lpv.geometry_resolve",
             &[util::uniform(4), util::storage(5, true), util::storage(6, false), util::storage(10, false)],
         );
-        let inject = util::compute_pipeline(device, "lpv.geometry_inject", &module, "inject", &inject_layout);
-        let resolve = util::compute_pipeline(device, "lpv.geometry_resolve", &module, "resolve", &resolve_layout);
+        let constants = [("SQUARED_COSINE", (model == crate::OcclusionModel::SquaredCosine) as u32 as f64)];
+        let inject =
+            util::compute_pipeline_with(device, "lpv.geometry_inject", &module, "inject", &inject_layout, &constants);
+        let resolve = util::compute_pipeline_with(
+            device,
+            "lpv.geometry_resolve",
+            &module,
+            "resolve",
+            &resolve_layout,
+            &constants,
+        );
         Self { inject, resolve, inject_layout, resolve_layout, resolution }
     }
 

@@ -4,7 +4,8 @@
 // face_transmittance).
 //
 // The geometry volume has (n + 1)^3 cells centred on the light volume's cell corners; per
-// source (each RSM, then the G-buffer) and cell, 6 i32: |n.w| blocking in SH bands 0 and 2.
+// source (each RSM, then the G-buffer) and cell, 6 i32: the blocking in SH bands 0 and 2, A |n.w|
+// or, with SQUARED_COSINE, A (n.w)^2 (reference::geometry::OcclusionModel).
 // After the sources, in the same buffer, one albedo volume for all of them: per cell
 // (sum albedo A, sum A). Fixed point, in units of 2^-k of a cell's cross-section (k from the
 // largest source's surfel count so that no sum can overflow: reference::geometry::
@@ -12,6 +13,19 @@
 // in any order: the volume is the same bits every run.
 
 const SQRT_3: f32 = 1.7320508075688772;
+
+// The occlusion model: the cells sum A (n.w)^2, a face blocks sqrt(A_sum Q(w)) (true), or they
+// sum A |n.w| and a face blocks Q(w) (false, Kaplanyan and Dachsbacher 2010).
+override SQUARED_COSINE: bool = true;
+
+// The projected area in direction w (basis: its bands 0 and 2) of a sum c of surfel blockings.
+fn projected_area(c: Sh6, basis: Sh6) -> f32 {
+    let q = sh6_dot(c, basis);
+    if SQUARED_COSINE {
+        return sqrt(max(c.a.x / SQUARED_COSINE_C0 * q, 0.0));
+    }
+    return q;
+}
 
 struct GeometryInjectParams {
     grid: Grid,
@@ -131,7 +145,10 @@ fn surfel_sums(block: vec2<u32>, size: vec2<u32>) -> SurfelSums {
         return none;
     }
     let weight = min(area / (g.cell_size * g.cell_size), SATURATING_WEIGHT);
-    let b = sh6_project_abs_cosine(n);
+    var b = sh6_project_abs_cosine(n);
+    if SQUARED_COSINE {
+        b = sh6_project_squared_cosine(n);
+    }
     var albedo = vec4<f32>(0.0);
     let mode = inject_params.albedo_mode;
     if mode != 0u {
@@ -261,8 +278,8 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
     var slanted = vec4<f32>(0.0);
     for (var s = 0u; s < resolve_params.source_count; s++) {
         let c = corner_sum(s * per_source, corners);
-        straight = max(straight, 0.25 * sh6_dot(c, basis0));
-        let b = vec4<f32>(sh6_dot(c, basis1), sh6_dot(c, basis2), sh6_dot(c, basis3), sh6_dot(c, basis4));
+        straight = max(straight, 0.25 * projected_area(c, basis0));
+        let b = vec4<f32>(projected_area(c, basis1), projected_area(c, basis2), projected_area(c, basis3), projected_area(c, basis4));
         slanted = max(slanted, b * scale);
     }
     let out = face_index(g, vec3<i32>(id)) * 15u + axis * 5u;

@@ -34,6 +34,7 @@ pub use apply::{GBufferInputs, INDIRECT_FORMAT};
 pub use downsample::{RsmBinding, RsmFrame, RsmInputs};
 pub use grid::{GridPlacement, GridUniform};
 pub use propagate::VOLUME_FORMAT;
+pub use reference::geometry::OcclusionModel;
 pub use reference::PropagationScheme;
 
 use glam::Mat4;
@@ -86,6 +87,13 @@ pub struct Settings {
     /// step on. On (default): a fifth of the light through walls, two more passes and a
     /// geometry volume of `(n + 1)^3` cells per source; off: the 2009 paper.
     pub geometry_volume: bool,
+    /// How the geometry volume's surfels block light by direction ([`OcclusionModel`]):
+    /// [`OcclusionModel::AbsCosine`] (default; Kaplanyan and Dachsbacher 2010: a surface
+    /// blocks 3/16 of the light in its own plane, up to 9 % per cell along floors) or
+    /// [`OcclusionModel::SquaredCosine`] (exact for a single plane, so light runs along floors
+    /// unblocked; measured, docs/results.md "Reach": it lets 1.8x as much light through the
+    /// thin wall and carries little more across the Cornell box, so it is not the default).
+    pub occlusion_model: OcclusionModel,
     /// Camera texels per geometry-volume surfel along each axis (1 to 16): the G-buffer is read
     /// as one surfel per `n x n` block (its centre texel with the block's footprint); the RSMs
     /// keep one surfel per texel. Higher: `lpv.geometry_inject` reads `n^2` times fewer
@@ -147,6 +155,7 @@ impl Settings {
             light_shift_cells: 0.0,
             propagation: PropagationScheme::SixDirection,
             geometry_volume: false,
+            occlusion_model: OcclusionModel::AbsCosine,
             geometry_camera_downsample: 1,
             dampening: false,
             multiple_bounces: false,
@@ -390,7 +399,7 @@ impl Lpv {
         let config = settings.propagate_config(device.adapter_info().device_type);
         let propagate =
             propagate::Propagate::new(device, n, config, &a, &accum, &volume_views, &transmittance, &face_albedo);
-        let geometry = geometry::Geometry::new(device, n);
+        let geometry = geometry::Geometry::new(device, n, settings.occlusion_model);
         let apply = apply::Apply::new(device, width, height, settings.dampening);
         Ok(Self {
             settings: settings.clone(),

@@ -102,10 +102,52 @@ pub fn sh6_project_abs_cosine(n: DVec3) -> Sh6 {
     [std::f64::consts::PI.sqrt(), half_pi * y[1], half_pi * y[2], half_pi * y[3], half_pi * y[4], half_pi * y[5]]
 }
 
+/// Projection of `(n.w)^2` for unit `n` onto bands 0 and 2, which hold it exactly:
+/// `t^2 = 1/3 + (2/3) P2(t)`, so (as for `|n.w|`) the coefficients are
+/// `(1/3) 4 pi Y0,0 = (2/3) sqrt(pi)` and `(2/3) (4 pi / 5) Y2,m(n) = (8 pi / 15) Y2,m(n)`.
+pub fn sh6_project_squared_cosine(n: DVec3) -> Sh6 {
+    let y = sh6_basis(n);
+    let c2 = 8.0 * std::f64::consts::PI / 15.0;
+    [SQUARED_COSINE_C0, c2 * y[1], c2 * y[2], c2 * y[3], c2 * y[4], c2 * y[5]]
+}
+
+/// Band 0 of [`sh6_project_squared_cosine`] for any `n`, `(2/3) sqrt(pi)`: a sum of such
+/// projections weighted by areas holds the total area as its first coefficient over this.
+pub const SQUARED_COSINE_C0: f64 = 1.181_635_900_603_677_2;
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    /// The six coefficients `closed` against a QMC projection of `f` onto bands 0 and 2.
+    fn assert_projection_matches_qmc(closed: &Sh6, f: impl Fn(DVec3) -> f64) {
+        let count = 1 << 16;
+        let mut qmc = [0.0; 6];
+        for w in sphere_qmc(count) {
+            let b = sh6_basis(w);
+            for i in 0..6 {
+                qmc[i] += b[i] * f(w) * 4.0 * PI / count as f64;
+            }
+        }
+        for i in 0..6 {
+            assert!((qmc[i] - closed[i]).abs() < 2e-3, "coefficient {i}: QMC {} closed {}", qmc[i], closed[i]);
+        }
+    }
+
+    #[test]
+    fn squared_cosine_projection_is_exact() {
+        assert!((SQUARED_COSINE_C0 - 2.0 / 3.0 * PI.sqrt()).abs() < 1e-15);
+        for n in [DVec3::Z, DVec3::new(1.0, 2.0, -3.0).normalize(), DVec3::new(-0.3, -0.9, 0.2).normalize()] {
+            let closed = sh6_project_squared_cosine(n);
+            assert_projection_matches_qmc(&closed, |w| n.dot(w).powi(2));
+            // Bands 0 and 2 hold (n.w)^2 whole: exact everywhere, zero in the plane.
+            for w in sphere_qmc(256) {
+                let got = sh6_eval(&closed, w);
+                assert!((got - n.dot(w).powi(2)).abs() < 1e-12, "({n}.{w})^2 = {got}");
+            }
+        }
+    }
 
     /// Uniform sphere directions from a 2D Sobol' sequence (Owen-scrambled).
     fn sphere_qmc(n: u32) -> impl Iterator<Item = DVec3> {
@@ -209,22 +251,8 @@ mod tests {
     fn abs_cosine_projection_matches_qmc_and_closed_form() {
         for n in [DVec3::Y, DVec3::new(1.0, 2.0, -3.0).normalize(), DVec3::new(-0.3, -0.9, 0.2).normalize()] {
             let closed = sh6_project_abs_cosine(n);
+            assert_projection_matches_qmc(&closed, |w| n.dot(w).abs());
             let count = 1 << 16;
-            let mut qmc = [0.0; 6];
-            for w in sphere_qmc(count) {
-                let b = sh6_basis(w);
-                for i in 0..6 {
-                    qmc[i] += b[i] * n.dot(w).abs() * 4.0 * PI / count as f64;
-                }
-            }
-            for i in 0..6 {
-                assert!(
-                    (qmc[i] - closed[i]).abs() < 2e-3,
-                    "n={n} coefficient {i}: QMC {} closed {}",
-                    qmc[i],
-                    closed[i]
-                );
-            }
             for w in sphere_qmc(256) {
                 let t = n.dot(w);
                 let want = 0.5 + 0.625 * 0.5 * (3.0 * t * t - 1.0);

@@ -89,6 +89,15 @@ fn sh6_basis(w: vec3<f32>) -> Sh6 {
     );
 }
 
+// (n.w)^2 in bands 0 and 2, exactly: (2/3) sqrt(pi) Y0,0 and (8 pi / 15) Y2,m(n)
+// (sh.rs, sh6_project_squared_cosine).
+const SQUARED_COSINE_C0: f32 = 1.1816359006036772;
+fn sh6_project_squared_cosine(n: vec3<f32>) -> Sh6 {
+    let y = sh6_basis(n);
+    let c2 = 8.0 * PI / 15.0;
+    return Sh6(vec4<f32>(SQUARED_COSINE_C0, c2 * y.a.yzw), vec4<f32>(c2 * y.b.xy, 0.0, 0.0));
+}
+
 // |n.w| in bands 0 and 2: sqrt(pi) Y0,0 and (pi / 2) Y2,m(n) (sh.rs, sh6_project_abs_cosine).
 fn sh6_project_abs_cosine(n: vec3<f32>) -> Sh6 {
     let y = sh6_basis(n);

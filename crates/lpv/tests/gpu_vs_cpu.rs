@@ -737,7 +737,7 @@ struct GeometryScene {
     _textures: Vec<wgpu::Texture>,
 }
 
-fn geometry_scene(seed: u64, camera: (u32, u32), downsample: u32) -> GeometryScene {
+fn geometry_scene(seed: u64, camera: (u32, u32), downsample: u32, model: lpv::OcclusionModel) -> GeometryScene {
     let ctx = gpu();
     let mut rng = Rand::seed_from_u64(seed);
     let grid = placement();
@@ -760,6 +760,7 @@ fn geometry_scene(seed: u64, camera: (u32, u32), downsample: u32) -> GeometrySce
         // The albedo volume is filled for multiple bounces only.
         multiple_bounces: true,
         geometry_camera_downsample: downsample,
+        occlusion_model: model,
         ..Settings::preset(Preset::Paper)
     };
     let lpv = Lpv::new(&ctx.device, &settings, 32, w, h).expect("valid settings");
@@ -812,10 +813,10 @@ impl GeometryScene {
 /// per atomic add (one per run of a thread's surfels in one cell, so at most one per surfel),
 /// plus the f32 arithmetic of each surfel's area and SH projection as before fixed point,
 /// 1e-4 relative and 1e-5 of the largest coefficient.
-fn geometry_volume_matches_cpu_with(seed: u64, camera: (u32, u32), downsample: u32) {
-    let scene = geometry_scene(seed, camera, downsample);
+fn geometry_volume_matches_cpu_with(seed: u64, camera: (u32, u32), downsample: u32, model: lpv::OcclusionModel) {
+    let scene = geometry_scene(seed, camera, downsample, model);
     let (ctx, grid) = (&scene.ctx, scene.grid);
-    let want = reference::geometry::inject_geometry(&scene.surfels, &grid);
+    let want = reference::geometry::inject_geometry(&scene.surfels, &grid, model);
     let got = scene.run();
     let unit = scene.bindings.geometry_volume_unit().expect("geometry volume on");
     assert_eq!(unit, reference::geometry::fixed_point_unit(&scene.texels));
@@ -903,7 +904,8 @@ fn geometry_volume_matches_cpu_with(seed: u64, camera: (u32, u32), downsample: u
 
 #[test]
 fn geometry_volume_and_transmittance_match_cpu() {
-    geometry_volume_matches_cpu_with(21, (40, 32), 1);
+    geometry_volume_matches_cpu_with(21, (40, 32), 1, lpv::OcclusionModel::AbsCosine);
+    geometry_volume_matches_cpu_with(25, (40, 32), 1, lpv::OcclusionModel::SquaredCosine);
 }
 
 /// Blocks of 2 x 2 and 3 x 3 camera texels, cut short at the right and bottom edges of the
@@ -911,13 +913,13 @@ fn geometry_volume_and_transmittance_match_cpu() {
 /// for even extents) with the block's footprint.
 #[test]
 fn downsampled_camera_geometry_matches_cpu() {
-    geometry_volume_matches_cpu_with(22, (121, 93), 2);
-    geometry_volume_matches_cpu_with(24, (122, 94), 3);
+    geometry_volume_matches_cpu_with(22, (121, 93), 2, lpv::OcclusionModel::SquaredCosine);
+    geometry_volume_matches_cpu_with(24, (122, 94), 3, lpv::OcclusionModel::AbsCosine);
 }
 
 #[test]
 fn geometry_volume_is_the_same_bits_every_run() {
-    let scene = geometry_scene(23, (128, 96), 1);
+    let scene = geometry_scene(23, (128, 96), 1, lpv::OcclusionModel::SquaredCosine);
     let first = scene.run();
     assert!(first.iter().filter(|&&v| v != 0).count() > first.len() / 8, "the volume is nearly empty");
     for run in 1..4 {

@@ -132,6 +132,41 @@ pub fn fixed_point_unit(source_texels: &[u64]) -> f64 {
     0.5f64.powi((range.log2().floor() as i32).min(24))
 }
 
+/// How a surfel's blocking depends on the direction `w` of the light crossing it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OcclusionModel {
+    /// Kaplanyan and Dachsbacher 2010: the cells sum `A |n.w|` projected onto bands 0 and 2,
+    /// `1/2 + (5/8) P2(n.w)`: 9/8 along the normal and 3/16 in the surface's own plane, so a
+    /// floor or a wall blocks 3/16 of the light that travels along it.
+    #[default]
+    AbsCosine,
+    /// The cells sum `A (n.w)^2`, which bands 0 and 2 hold exactly, and the blocking of a face
+    /// is `sqrt(A_sum Q(w))` over its four cells' sums, `A_sum` their area (band 0 over
+    /// [`sh::SQUARED_COSINE_C0`]) and `Q(w)` the sum evaluated: exact for a single plane (its
+    /// `A |n.w|`, nothing in its own plane), and by Cauchy-Schwarz never less than
+    /// `sum A |n.w|` for several (at most `sqrt(k)` times it for `k` planes).
+    SquaredCosine,
+}
+
+impl OcclusionModel {
+    /// The bands 0 and 2 one surfel of unit normal `n` adds, per unit weight.
+    pub fn project(self, n: DVec3) -> Sh6 {
+        match self {
+            OcclusionModel::AbsCosine => sh::sh6_project_abs_cosine(n),
+            OcclusionModel::SquaredCosine => sh::sh6_project_squared_cosine(n),
+        }
+    }
+
+    /// The projected blocking area in direction `w` of a sum `c` of [`OcclusionModel::project`]
+    /// weighted by areas (units of the weights).
+    pub fn blocking(self, c: &Sh6, w: DVec3) -> f64 {
+        match self {
+            OcclusionModel::AbsCosine => sh::sh6_eval(c, w),
+            OcclusionModel::SquaredCosine => (c[0] / sh::SQUARED_COSINE_C0 * sh::sh6_eval(c, w)).max(0.0).sqrt(),
+        }
+    }
+}
+
 /// The geometry volume: `(n + 1)^3` cells whose centres are the corners of the light volume's
 /// cells (geometry cell `k` spans `[k - 1/2, k + 1/2)` in light-volume grid coordinates), so that
 /// the faces light crosses lie between geometry-cell centres. One set of cells per surfel
@@ -141,6 +176,8 @@ pub struct GeometryVolume {
     /// Cells per axis, the light volume's resolution plus one.
     pub resolution: u32,
     pub sources: Vec<Vec<Sh6>>,
+    /// What the cells hold: `A |n.w|` or `A (n.w)^2`, in bands 0 and 2.
+    pub model: OcclusionModel,
     /// Per cell, over all sources: `(sum albedo A, sum A)` of the surfels whose albedo is known.
     /// A weighted mean, so a surface seen by several sources does not bias it.
     pub albedo: Vec<[f64; 4]>,
@@ -160,15 +197,16 @@ pub fn geometry_cell_of(grid: &GridPlacement, p: DVec3) -> IVec3 {
     IVec3::new(g.x as i32, g.y as i32, g.z as i32)
 }
 
-/// Every surfel adds `min(area / cell_size^2, SATURATING_WEIGHT) * |n.w|` (bands 0 and 2) to its
-/// geometry cell, and its albedo clamped to `[0, 1]` to the albedo sums. Within one source,
+/// Every surfel adds `min(area / cell_size^2, SATURATING_WEIGHT)` times its `model`'s
+/// projection (`|n.w|` or `(n.w)^2`, bands 0 and 2) to its geometry cell, and its albedo clamped to `[0, 1]` to the albedo sums. Within one source,
 /// texels tile the surfaces without overlap, so their blocking adds up. Exact sums: the GPU's
 /// fixed-point volume differs by at most half a [`fixed_point_unit`] per surfel.
-pub fn inject_geometry(sources: &[Vec<Surfel>], grid: &GridPlacement) -> GeometryVolume {
+pub fn inject_geometry(sources: &[Vec<Surfel>], grid: &GridPlacement, model: OcclusionModel) -> GeometryVolume {
     let res = grid.resolution + 1;
     let cells = (res as usize).pow(3);
     let mut gv = GeometryVolume {
         resolution: res,
+        model,
         sources: vec![vec![[0.0; 6]; cells]; sources.len()],
         albedo: vec![[0.0; 4]; cells],
     };
@@ -176,7 +214,7 @@ pub fn inject_geometry(sources: &[Vec<Surfel>], grid: &GridPlacement) -> Geometr
     for (s, surfels) in sources.iter().enumerate() {
         for surfel in surfels {
             let Some(i) = gv.index(geometry_cell_of(grid, surfel.position)) else { continue };
-            let b = sh::sh6_project_abs_cosine(surfel.normal);
+            let b = model.project(surfel.normal);
             let w = (surfel.area * inv_area).min(SATURATING_WEIGHT);
             for (acc, v) in gv.sources[s][i].iter_mut().zip(b) {
                 *acc += v * w;
@@ -214,13 +252,20 @@ pub struct FaceTransmittance {
 }
 
 /// Blocking of a face in direction `w`: the occluders' area projected along `w` over the face's
-/// area projected along `w`. A geometry cell holds `sum A |n.w| / s^2`, its occluders' projected
-/// area in units of a cell's cross-section; the face's flux tube crosses a quarter of each of
-/// the four geometry cells around its centre, and the face itself projects to `s^2 |w.axis|`.
-/// So per source: the mean of the four cells over `|w.axis|` (a wall lying in the face blocks
-/// every direction fully). Over the sources the largest counts (they sample the same surfaces,
+/// area projected along `w`. The four geometry cells around the face centre (the face's flux
+/// tube crosses a quarter of each) give, by [`OcclusionModel::blocking`] of their sum, their
+/// occluders' projected area in units of a cell's cross-section; the face itself projects to
+/// `s^2 |w.axis|`. So per source: a quarter of that over `|w.axis|` (a wall lying in the face
+/// blocks every direction fully). Over the sources the largest counts (they sample the same surfaces,
 /// so adding them would count a surface once per source); clamped to `[0, 1]`; transmittance is
 /// one minus that.
+impl FaceTransmittance {
+    /// The transmittances of the three minus faces of cell `c` (0 to `n` per axis).
+    pub fn at(&self, c: IVec3) -> [[f64; 5]; 3] {
+        self.cells[face_cell(self.resolution as i32, c)]
+    }
+}
+
 pub fn face_transmittance(gv: &GeometryVolume, resolution: u32) -> FaceTransmittance {
     let n = resolution as i32;
     let mut out = FaceTransmittance { resolution, cells: vec![[[1.0; 5]; 3]; (resolution as usize + 1).pow(3)] };
@@ -235,8 +280,13 @@ pub fn face_transmittance(gv: &GeometryVolume, resolution: u32) -> FaceTransmitt
                     for (d, w) in blocking_directions(axis).into_iter().enumerate() {
                         let mut b: f64 = 0.0;
                         for src in &gv.sources {
-                            let sum = corners.iter().map(|&k| sh::sh6_eval(&src[k], w)).sum::<f64>();
-                            b = b.max(sum / (4.0 * w[axis]));
+                            let mut sum = [0.0; 6];
+                            for &k in &corners {
+                                for (s, v) in sum.iter_mut().zip(&src[k]) {
+                                    *s += v;
+                                }
+                            }
+                            b = b.max(gv.model.blocking(&sum, w) / (4.0 * w[axis]));
                         }
                         out.cells[i][axis][d] = 1.0 - b.clamp(0.0, 1.0);
                     }
@@ -565,8 +615,8 @@ mod tests {
     #[test]
     fn abs_cosine_blocks_both_sides_alike() {
         let g = grid(4);
-        let front = inject_geometry(&[wall(&g, 1.0, DVec3::X, 2)], &g);
-        let back = inject_geometry(&[wall(&g, 1.0, DVec3::NEG_X, 2)], &g);
+        let front = inject_geometry(&[wall(&g, 1.0, DVec3::X, 2)], &g, OcclusionModel::AbsCosine);
+        let back = inject_geometry(&[wall(&g, 1.0, DVec3::NEG_X, 2)], &g, OcclusionModel::AbsCosine);
         assert_eq!(front, back);
     }
 
@@ -574,9 +624,9 @@ mod tests {
     fn a_wall_filling_a_face_stops_straight_light_and_slows_grazing_light() {
         let g = grid(6);
         // x = 1.5 m is the face between cells 2 and 3 (cell 0.5 m).
-        let gv = inject_geometry(&[wall(&g, 1.5, DVec3::X, 4)], &g);
+        let gv = inject_geometry(&[wall(&g, 1.5, DVec3::X, 4)], &g, OcclusionModel::AbsCosine);
         let t = face_transmittance(&gv, g.resolution);
-        let at = |c: IVec3, axis: usize, k: usize| t.cells[g.cell_index(c)][axis][k];
+        let at = |c: IVec3, axis: usize, k: usize| t.at(c)[axis][k];
         // Straight through: blocking 9/8, clamped to 1; tilted half a cell, (1/2 + 5/8 P2(c)) / c
         // with c = 2 / sqrt 5: above 1 too.
         for k in 0..5 {
@@ -585,10 +635,10 @@ mod tests {
         // A quarter covered: 9/32 straight, (1/2 + 5/8 P2(c)) / (4 c) tilted.
         let sparse: Vec<Surfel> =
             wall(&g, 1.5, DVec3::X, 4).into_iter().map(|s| Surfel { area: 0.25 * s.area, ..s }).collect();
-        let t4 = face_transmittance(&inject_geometry(&[sparse], &g), g.resolution);
+        let t4 = face_transmittance(&inject_geometry(&[sparse], &g, OcclusionModel::AbsCosine), g.resolution);
         let c: f64 = 2.0 / 5f64.sqrt();
         let tilted = (0.5 + 0.625 * 0.5 * (3.0 * c * c - 1.0)) / (4.0 * c);
-        let got = t4.cells[g.cell_index(IVec3::new(3, 2, 2))][0];
+        let got = t4.at(IVec3::new(3, 2, 2))[0];
         assert!((got[0] - (1.0 - 9.0 / 32.0)).abs() < 1e-12, "{got:?}");
         for (k, t) in got.iter().enumerate().skip(1) {
             assert!((t - (1.0 - tilted)).abs() < 1e-12, "direction {k}: {t} want {}", 1.0 - tilted);
@@ -603,12 +653,41 @@ mod tests {
     }
 
     #[test]
+    fn squared_cosine_blocks_a_wall_exactly_and_nothing_along_it() {
+        let g = grid(6);
+        let gv = inject_geometry(&[wall(&g, 1.5, DVec3::X, 4)], &g, OcclusionModel::SquaredCosine);
+        let t = face_transmittance(&gv, g.resolution);
+        // The wall fills the face: A |n.w| over |w.axis| is 1 for every direction through it.
+        for k in 0..5 {
+            assert!(t.at(IVec3::new(3, 2, 2))[0][k].abs() < 1e-12, "direction {k}: {:?}", t.at(IVec3::new(3, 2, 2)));
+        }
+        // Light travelling in the wall's plane crosses faces it cuts with nothing in its way.
+        for axis in [1, 2] {
+            for k in 0..5 {
+                let along = t.at(IVec3::new(3, 2, 2))[axis][k];
+                let w = blocking_directions(axis)[k];
+                // Only the directions tilted towards the wall's normal (x) see it, by |w.x|.
+                let want = 1.0 - (0.5 * 4.0 * w.x.abs() / (4.0 * w[axis])).min(1.0);
+                assert!((along - want).abs() < 1e-12, "axis {axis} direction {k}: {along}, want {want}");
+            }
+        }
+        assert!((t.at(IVec3::new(3, 2, 2))[1][0] - 1.0).abs() < 1e-12, "straight along the wall is unblocked");
+        // A quarter covered: a quarter blocked in every direction, straight or tilted.
+        let sparse: Vec<Surfel> =
+            wall(&g, 1.5, DVec3::X, 4).into_iter().map(|s| Surfel { area: 0.25 * s.area, ..s }).collect();
+        let t4 = face_transmittance(&inject_geometry(&[sparse], &g, OcclusionModel::SquaredCosine), g.resolution);
+        for (k, v) in t4.at(IVec3::new(3, 2, 2))[0].iter().enumerate() {
+            assert!((v - 0.75).abs() < 1e-12, "direction {k}: {v}");
+        }
+    }
+
+    #[test]
     fn sources_combine_by_maximum_not_sum() {
         let g = grid(4);
         let half: Vec<Surfel> =
             wall(&g, 1.0, DVec3::X, 2).into_iter().map(|s| Surfel { area: 0.25 * s.area, ..s }).collect();
-        let one = face_transmittance(&inject_geometry(std::slice::from_ref(&half), &g), 4);
-        let two = face_transmittance(&inject_geometry(&[half.clone(), half], &g), 4);
+        let one = face_transmittance(&inject_geometry(std::slice::from_ref(&half), &g, OcclusionModel::AbsCosine), 4);
+        let two = face_transmittance(&inject_geometry(&[half.clone(), half], &g, OcclusionModel::AbsCosine), 4);
         assert_eq!(one, two, "a surface seen by two sources blocks as much as seen by one");
     }
 
@@ -643,7 +722,7 @@ mod tests {
         let lobe = sh::sh_project_cosine_lobe(DVec3::X).map(|v| v / std::f64::consts::PI);
         src.cells[i] = [lobe; 3];
         // A wall at x = 3 m (face between cells 5 and 6), 4 surfels per cell edge.
-        let gv = inject_geometry(&[wall(&g, 3.0, DVec3::NEG_X, 4)], &g);
+        let gv = inject_geometry(&[wall(&g, 3.0, DVec3::NEG_X, 4)], &g, OcclusionModel::AbsCosine);
         let t = face_transmittance(&gv, 12);
         for scheme in [PropagationScheme::SixDirection, PropagationScheme::FiveFace] {
             let open = propagate_occluded(&src, 12, scheme, None);
@@ -737,7 +816,7 @@ mod tests {
         let g = grid(6);
         let mut src = ShGrid::zeros(6);
         src.cells[g.cell_index(IVec3::new(2, 3, 3))] = [sh::sh_project_cosine_lobe(DVec3::X); 3];
-        let gv = inject_geometry(&[wall(&g, 1.5, DVec3::X, 4)], &g);
+        let gv = inject_geometry(&[wall(&g, 1.5, DVec3::X, 4)], &g, OcclusionModel::AbsCosine);
         let t = face_transmittance(&gv, 6);
         let albedo = face_albedo(&gv, 6);
         let occlusion = Occlusion { transmittance: &t, albedo: Some(&albedo) };
