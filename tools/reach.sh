@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Where the bounce light is lost and where it piles up (issue 10), all in one run:
 #  1. transport alone, on the CPU reference: one VPL in an empty volume, the irradiance the
-#     propagated volume gives at distance r over the VPL's own (examples/reach.rs);
+#     propagated volume gives at distance r over the VPL's own (examples/reach.rs), for both
+#     schemes and for a trial of two grid levels;
 #  2. the built-in cornell box at 320x180 against tools/reference/cornell: mean indirect
 #     luminance per fifth of the width (the box spans the middle three), energy and relative MAE,
 #     for the defaults and variants that separate transport (iterations, finer grids, the
@@ -30,6 +31,12 @@ if [ "$transport" = 1 ]; then
     for scheme in six five; do
         echo
         "$out/reach" "$scheme"
+    done
+    # A two-level trial: fine steps, then the light in flight continued on a 2x coarser grid.
+    for k in "16 48" "32 32"; do
+        echo
+        read -r -a kk <<< "$k"
+        "$out/reach" cascade "${kk[@]}"
     done
     echo
 fi
