@@ -568,18 +568,21 @@ fn render(args: &RenderArgs) -> Result<()> {
     };
     let bar = progress::bar(args.frames as u64, "frames");
     bar.set_message("rendering");
-    let exposure;
-    if args.frames == 1 {
-        // The one frame is the picture: timed, then tone-mapped again at its own exposure.
-        renderer.render(&ctx, timer.as_mut())?;
-        bar.inc(1);
-        exposure = args.exposure.map_or_else(|| renderer.read_images(&ctx).map(|i| auto_exposure(&i)), Ok)?;
-        renderer.set_exposure(exposure);
+    // The first frame sets the exposure. With --frames 1 it is the picture: timed, then
+    // tone-mapped again at its own exposure; otherwise an untimed warm-up.
+    let one = args.frames == 1;
+    renderer.render(&ctx, if one { timer.as_mut() } else { None })?;
+    let mut first = None;
+    let exposure = match args.exposure {
+        Some(e) => e,
+        None => auto_exposure(first.insert(renderer.read_images(&ctx)?)),
+    };
+    renderer.set_exposure(exposure);
+    if one {
         renderer.recomposite(&ctx)?;
+        bar.inc(1);
     } else {
-        renderer.render(&ctx, None)?;
-        exposure = args.exposure.map_or_else(|| renderer.read_images(&ctx).map(|i| auto_exposure(&i)), Ok)?;
-        renderer.set_exposure(exposure);
+        first = None;
         // The timer reads finished frames back while the GPU runs the next ones: no wait per
         // frame.
         for _ in 0..args.frames {
@@ -595,7 +598,14 @@ fn render(args: &RenderArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     let stage = progress::Stage::start("reading the images back and writing them");
-    let images = renderer.read_images(&ctx)?;
+    // One frame: its direct and indirect light are read already; only the composite changed.
+    let images = match first {
+        Some(mut images) => {
+            images.final_rgba8 = renderer.read_final(&ctx)?;
+            images
+        }
+        None => renderer.read_images(&ctx)?,
+    };
     let passes: BTreeMap<String, f64> = samples.into_iter().map(|(k, mut v)| (k, median(&mut v))).collect();
     let timing = if args.frames == 1 {
         "one frame, the first: its times include one-off work (light maps drawn, shaders compiled on first use)"

@@ -72,14 +72,7 @@ impl RenderSettings {
     /// does first. Each error names the setting and its range.
     pub fn validate(&self) -> Result<(), RenderError> {
         self.lpv.validate()?;
-        if self.width == 0 || self.height == 0 {
-            return Err(RenderError::Size { width: self.width, height: self.height, max: MAX_IMAGE_SIDE });
-        }
-        for (what, size) in [("RSM", self.rsm_size), ("shadow map", self.shadow_size)] {
-            if !(16..=MAX_IMAGE_SIDE).contains(&size) {
-                return Err(RenderError::MapSize { what, size, max: MAX_IMAGE_SIDE });
-            }
-        }
+        self.check_sides(MAX_IMAGE_SIDE)?;
         if !(self.max_cell_size.is_finite() && self.max_cell_size > 0.0) {
             return Err(RenderError::CellSize(self.max_cell_size));
         }
@@ -94,7 +87,13 @@ impl RenderSettings {
     /// here, before anything is allocated. [`Renderer::new`] runs it with the scene's suns;
     /// run it with 1 to check settings before a scene is loaded.
     pub fn check_limits(&self, device: &wgpu::Device, suns: usize) -> Result<(), RenderError> {
-        let max = device.limits().max_texture_dimension_2d;
+        self.check_sides(device.limits().max_texture_dimension_2d)?;
+        Lpv::check_limits(device, &self.lpv, self.rsm_size, self.width, self.height, suns)?;
+        Ok(())
+    }
+
+    /// The image (1 to `max` per side) and the light maps (16 to `max`).
+    fn check_sides(&self, max: u32) -> Result<(), RenderError> {
         let (w, h) = (self.width, self.height);
         if w == 0 || h == 0 || w > max || h > max {
             return Err(RenderError::Size { width: w, height: h, max });
@@ -104,7 +103,6 @@ impl RenderSettings {
                 return Err(RenderError::MapSize { what, size, max });
             }
         }
-        Lpv::check_limits(device, &self.lpv, self.rsm_size, w, h, suns)?;
         Ok(())
     }
 }
@@ -521,8 +519,14 @@ impl Renderer {
             height: self.settings.height,
             direct: rgb(ctx.read_texture_f32(&self.direct.output)?),
             indirect: rgb(ctx.read_texture_f32(self.lpv.indirect_texture())?),
-            final_rgba8: ctx.read_texture_bytes(&self.composite.output)?,
+            final_rgba8: self.read_final(ctx)?,
         })
+    }
+
+    /// Read the last composite back alone ([`FrameImages::final_rgba8`]; waits for the GPU):
+    /// after [`Renderer::recomposite`], the only image that changed.
+    pub fn read_final(&self, ctx: &GpuContext) -> Result<Vec<u8>, RenderError> {
+        Ok(ctx.read_texture_bytes(&self.composite.output)?)
     }
 }
 

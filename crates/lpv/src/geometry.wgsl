@@ -14,9 +14,10 @@
 
 const SQRT_3: f32 = 1.7320508075688772;
 
-// The occlusion model: the cells sum A (n.w)^2, a face blocks sqrt(A_sum Q(w)) (true), or they
-// sum A |n.w| and a face blocks Q(w) (false, Kaplanyan and Dachsbacher 2010).
-override SQUARED_COSINE: bool = true;
+// The occlusion model (Settings::occlusion_model): the cells sum A |n.w| and a face blocks Q(w)
+// (false, the default: Kaplanyan and Dachsbacher 2010), or they sum A (n.w)^2 and a face
+// blocks sqrt(A_sum Q(w)) (true).
+override SQUARED_COSINE: bool = false;
 
 // The projected area in direction w (basis: its bands 0 and 2) of a sum c of surfel blockings.
 fn projected_area(c: Sh6, basis: Sh6) -> f32 {

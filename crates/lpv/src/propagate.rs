@@ -76,6 +76,12 @@ impl PropagateConfig {
     pub fn flux(&self) -> bool {
         self.scheme == PropagationScheme::SixDirection && !self.bounces && !self.tiled
     }
+
+    /// Whether the steps read the six straight-through transmittances packed per cell
+    /// (`faces6`, written by `pack_faces`): six directions with occlusion.
+    pub fn packs_faces(&self) -> bool {
+        self.occlusion && self.scheme == PropagationScheme::SixDirection
+    }
 }
 
 impl PropagateConfig {
@@ -97,12 +103,11 @@ impl PropagateConfig {
 pub(crate) fn buffer_bytes(resolution: u32, config: PropagateConfig) -> [(&'static str, u64); 4] {
     let per_cell = config.vector_bytes() * (resolution as u64 + 2).pow(3);
     let between_steps = if config.flux() { 6 } else { 3 };
-    let packs_faces = config.occlusion && config.scheme == PropagationScheme::SixDirection;
     [
         ("lpv.volume.b", between_steps * per_cell),
         ("lpv.volume.c", between_steps * per_cell),
         ("lpv.volume.first_step", 3 * per_cell),
-        ("lpv.propagate.faces6", 16 * if packs_faces { (resolution as u64).pow(3) } else { 1 }),
+        ("lpv.propagate.faces6", 16 * if config.packs_faces() { (resolution as u64).pow(3) } else { 1 }),
     ]
 }
 
@@ -196,14 +201,7 @@ impl Propagate {
             pipeline("lpv.propagate.only", step, true, true),
         ];
         let resolve = pipeline("lpv.propagate.resolve", "resolve", true, true);
-        let packs_faces = config.occlusion && config.scheme == PropagationScheme::SixDirection;
-        let pack_faces = packs_faces.then(|| pipeline("lpv.propagate.pack_faces", "pack_faces", false, false));
-        let faces6 = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lpv.propagate.faces6"),
-            size: buffer_bytes(resolution, config)[3].1,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
+        let pack_faces = config.packs_faces().then(|| pipeline("lpv.propagate.pack_faces", "pack_faces", false, false));
         // The face table depends on the scheme alone: written once; `prepare` writes the grid.
         let params = {
             use wgpu::util::DeviceExt;
@@ -215,7 +213,7 @@ impl Propagate {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             })
         };
-        let [b, c, y, _] = buffer_bytes(resolution, config).map(|(label, size)| {
+        let [b, c, y, faces6] = buffer_bytes(resolution, config).map(|(label, size)| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size,
