@@ -121,6 +121,14 @@ pub(crate) struct TechniqueArgs {
     /// of Kaplanyan and Dachsbacher 2010). Default: the preset's.
     #[arg(long, value_enum)]
     propagation: Option<Propagation>,
+    /// How light moves through the volume: `propagation` (the papers' iterative propagation,
+    /// --iterations steps of --propagation) or `sweep` (carried along 6 k^2 direction bins
+    /// through the whole volume, k = --sweep-bins). Default: the preset's.
+    #[arg(long, value_enum)]
+    transport: Option<TransportArg>,
+    /// Bins per cube-face side of --transport sweep (1 to 6). Default: the preset's.
+    #[arg(long)]
+    sweep_bins: Option<u32>,
     /// Geometry volume (fuzzy occlusion from the RSM and G-buffer surfels): on or off.
     /// Default: the preset's.
     #[arg(long, value_enum)]
@@ -170,6 +178,12 @@ impl TechniqueArgs {
                 Some(OcclusionModelArg::AbsCosine) => lpv::OcclusionModel::AbsCosine,
             },
             dampening: on(self.dampening, base.dampening),
+            transport: match self.transport {
+                None => base.transport,
+                Some(TransportArg::Propagation) => lpv::Transport::Propagation,
+                Some(TransportArg::Sweep) => lpv::Transport::Sweep,
+            },
+            sweep_bins: self.sweep_bins.unwrap_or(base.sweep_bins),
             multiple_bounces: on(self.multiple_bounces, base.multiple_bounces),
             light_shift_cells: self.light_shift.unwrap_or(base.light_shift_cells),
             ..base
@@ -213,6 +227,11 @@ fn settings_json(s: &lpv::Settings) -> serde_json::Value {
             lpv::OcclusionModel::AbsCosine => "abs-cosine",
         },
         "dampening": s.dampening,
+        "transport": match s.transport {
+            lpv::Transport::Propagation => "propagation",
+            lpv::Transport::Sweep => "sweep",
+        },
+        "sweep_bins": s.sweep_bins,
         "multiple_bounces": s.multiple_bounces,
         "normal_shift_cells": s.normal_shift_cells,
         "light_shift_cells": s.light_shift_cells,
@@ -232,6 +251,12 @@ enum PresetArg {
 enum Propagation {
     Six,
     Five,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum TransportArg {
+    Propagation,
+    Sweep,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -14,9 +14,9 @@ fn shared_scene() -> PathBuf {
     p
 }
 
-/// The indirect relative MAE recorded in docs/results.md for the defaults (32^3, 32 iterations,
-/// geometry volume, dampening, injection shift).
-const RECORDED_INDIRECT_REL_MAE: f64 = 1.090;
+/// The indirect relative MAE recorded in docs/results.md ("Reach") for the defaults (32^3, the
+/// sweep transport with 5 bins per face side, geometry volume, dampening, injection shift).
+const RECORDED_INDIRECT_REL_MAE: f64 = 0.47;
 
 #[test]
 fn cornell_sun_matches_the_path_tracer() {
@@ -42,8 +42,11 @@ fn cornell_sun_matches_the_path_tracer() {
     // Units, camera, light and shadow conventions: against the pixel-centre reference.
     assert!((0.97..=1.03).contains(&e("direct_center")), "direct energy ratio {}", e("direct_center"));
     assert!(f("direct_center", "rel_mae") <= 0.06, "direct rel MAE {}", f("direct_center", "rel_mae"));
-    // No unit or 1/pi error in the indirect light, and no NaN anywhere.
-    assert!((0.5..=2.0).contains(&e("indirect")), "indirect energy ratio {}", e("indirect"));
+    // No unit or 1/pi error in the indirect light, and no NaN anywhere; issue 10's bounds: the
+    // energy within 0.8 to 1.25, directly lit pixels at most 1.3x, the MAE at most 70 %.
+    assert!((0.8..=1.25).contains(&e("indirect")), "indirect energy ratio {}", e("indirect"));
+    assert!(e("indirect_on_lit") <= 1.3, "indirect on lit pixels {}", e("indirect_on_lit"));
+    assert!(f("indirect", "rel_mae") <= 0.7, "indirect rel MAE {}", f("indirect", "rel_mae"));
     assert_eq!(m["indirect"]["non_finite"], 0);
     assert_eq!(m["direct"]["non_finite"], 0);
     // LPV is an approximation: guard the recorded error, do not let it grow.
@@ -101,9 +104,16 @@ fn guard_builtin(m: &serde_json::Value, recorded_indirect_mae: f64) {
 #[test]
 fn builtin_cornell_against_its_reference() {
     let m = render_and_compare("cornell", &["cornell"], &builtin_reference("cornell"));
-    guard_builtin(&m, 1.039);
+    guard_builtin(&m, 0.51);
     let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
     assert!((0.5..=2.0).contains(&e), "indirect energy ratio {e}");
+    // The bounce light reaches across the box (issue 10): each of the middle three fifths of
+    // the width, which the box spans, within 0.5x to 2x of the path tracer's.
+    let cols = &m["indirect_columns"];
+    for i in 1..4 {
+        let (ours, reference) = (cols["ours"][i].as_f64().unwrap(), cols["reference"][i].as_f64().unwrap());
+        assert!((0.5..=2.0).contains(&(ours / reference)), "fifth {}: {ours} vs the path tracer's {reference}", i + 1);
+    }
 }
 
 #[test]
@@ -111,7 +121,9 @@ fn builtin_atrium_against_its_reference() {
     // The shaded gallery: without occlusion LPV's leaks through the gallery roof, thinner than a
     // cell, dominate (7.49 with --preset paper); the geometry volume stops them (docs/results.md).
     let m = render_and_compare("atrium", &["atrium", "--camera", "1"], &builtin_reference("atrium"));
-    guard_builtin(&m, 0.894);
+    guard_builtin(&m, 0.39);
+    let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
+    assert!((0.67..=1.5).contains(&e), "indirect energy ratio {e}");
 }
 
 fn lpv() -> Command {
@@ -196,6 +208,8 @@ fn defaults_beat_the_paper_preset() {
         unsnapped / snapped
     );
     assert!(leak <= 0.25 * leak_paper, "leak {leak} is more than a quarter of the paper's {leak_paper}");
+    // Issue 10: the sweep transport leaks no more than the propagation did (0.109).
+    assert!(leak <= 0.109, "thin-wall leak {leak} above 0.109");
     assert!(mae <= 0.75 * mae_paper, "cornell_sun MAE {mae} is more than 3/4 of the paper's {mae_paper}");
     assert!((0.67..=1.5).contains(&energy), "cornell_sun indirect energy ratio {energy}");
     assert!(

@@ -114,7 +114,9 @@ fn default_render_writes_four_files_and_shows_colour_bleeding() {
     assert!(nl > 200 && nr > 200, "ceiling pixels: {nl} left, {nr} right");
     let (left, right) = (left / nl as f32, right / nr as f32);
     assert!(left.x > 1e-4, "left ceiling indirect {left}");
-    assert!(left.x > 2.0 * right.x, "left half of the ceiling {left} is not redder than the right {right}");
+    // More red light on the red wall's side (1.96x with the sweep transport, which carries
+    // the bounce light across the whole ceiling; the propagation's reached only the left).
+    assert!(left.x > 1.5 * right.x, "left half of the ceiling {left} is not redder than the right {right}");
     assert!(left.x > 1.2 * left.y, "left ceiling light {left} is not red-tinted");
     std::fs::remove_dir_all(&out).ok();
 }

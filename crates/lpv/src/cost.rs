@@ -293,6 +293,9 @@ pub fn geometry_resolve(c: &CostInputs) -> PassCost {
 /// a step hands the next six rgb fluxes per cell instead of three SH vectors; the arithmetic is
 /// the same, split between the sender (the dot products) and the receiver (the lobes).
 pub fn propagate(c: &CostInputs) -> PassCost {
+    if c.settings.transport == crate::Transport::Sweep {
+        return sweep(c);
+    }
     let e = &c.elements;
     let s = &c.settings;
     let cells = cells(c);
@@ -342,6 +345,31 @@ pub fn propagate(c: &CostInputs) -> PassCost {
         + bounces * bounce
         + iterations.saturating_sub(1) * cells * 12
         + iterations.min(1) * cells * 12;
+    PassCost { label: "lpv.propagate", bytes_read: read, bytes_written: written, flops }
+}
+
+/// `lpv.propagate` with [`crate::Transport::Sweep`] (sweep.wgsl): the sum starts as a copy of
+/// the injected volume (a copy, outside the pass, not counted); every cell is visited once per
+/// face of the cube map (six times) with the face's `k^2` bins: it reads its injected SH (3 vectors) and
+/// adds to its f32 sum (read and written), and per bin reads the previous slice's state of the
+/// bin (16 bytes; the bilinear's four reads are neighbours, counted once) and the face's
+/// transmittance with the geometry volume, and writes its own state. Arithmetic per cell and
+/// bin: the bilinear (3 channels x 3 lerps x 2), the SH accumulation (3 x 4 FMA x 2), the
+/// emission (3 dot products and 3 x 2). The resolve reads the sum and writes the textures.
+pub fn sweep(c: &CostInputs) -> PassCost {
+    let e = &c.elements;
+    let s = &c.settings;
+    let cells = cells(c);
+    let bins = (s.sweep_bins as u64).pow(2);
+    let volume = cells * 3;
+    let visits = 6 * cells;
+    let textures = if s.dampening { 4 } else { 3 };
+    let transmittance = if s.geometry_volume { e.transmittance } else { 0 };
+    let read = visits * 3 * (e.injection_sh + e.accumulation_sh)
+        + visits * bins * (16 + transmittance)
+        + volume * e.accumulation_sh;
+    let written = visits * 3 * e.accumulation_sh + visits * bins * 16 + cells * textures * e.volume_texel;
+    let flops = visits * bins * (3 * 3 * 2 + 3 * 4 * 2 + 3 * DOT4 + 3 * 2);
     PassCost { label: "lpv.propagate", bytes_read: read, bytes_written: written, flops }
 }
 

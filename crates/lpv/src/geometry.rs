@@ -105,10 +105,14 @@ pub(crate) struct Geometry {
     inject_layout: wgpu::BindGroupLayout,
     resolve_layout: wgpu::BindGroupLayout,
     resolution: u32,
+    /// The sweep bins' directions (reference::sweep), `[axis][36]` vec4.
+    bin_directions: wgpu::Buffer,
 }
 
 impl Geometry {
-    pub fn new(device: &wgpu::Device, resolution: u32, model: crate::OcclusionModel) -> Self {
+    /// `sweep_bins`: the sweep transport's bins per face side (0 without it), whose
+    /// transmittance the resolve writes too.
+    pub fn new(device: &wgpu::Device, resolution: u32, model: crate::OcclusionModel, sweep_bins: u32) -> Self {
         let module = util::shader(device, "lpv.geometry", include_str!("geometry.wgsl"));
         let inject_layout = util::layout(
             device,
@@ -124,9 +128,19 @@ impl Geometry {
         let resolve_layout = util::layout(
             device,
             "lpv.geometry_resolve",
-            &[util::uniform(4), util::storage(5, true), util::storage(6, false), util::storage(10, false)],
+            &[
+                util::uniform(4),
+                util::storage(5, true),
+                util::storage(6, false),
+                util::storage(10, false),
+                util::uniform(11),
+                util::storage(12, false),
+            ],
         );
-        let constants = [("SQUARED_COSINE", (model == crate::OcclusionModel::SquaredCosine) as u32 as f64)];
+        let constants = [
+            ("SQUARED_COSINE", (model == crate::OcclusionModel::SquaredCosine) as u32 as f64),
+            ("BINS", (sweep_bins * sweep_bins) as f64),
+        ];
         let inject =
             util::compute_pipeline_with(device, "lpv.geometry_inject", &module, "inject", &inject_layout, &constants);
         let resolve = util::compute_pipeline_with(
@@ -137,7 +151,15 @@ impl Geometry {
             &resolve_layout,
             &constants,
         );
-        Self { inject, resolve, inject_layout, resolve_layout, resolution }
+        let bin_directions = {
+            use wgpu::util::DeviceExt;
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("lpv.geometry_resolve.bin_directions"),
+                contents: bytemuck::cast_slice(&crate::sweep::bin_directions(sweep_bins.max(1))),
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
+        };
+        Self { inject, resolve, inject_layout, resolve_layout, resolution, bin_directions }
     }
 
     /// i32 of the blocking of `sources` depth buffers, where the albedo volume starts.
@@ -151,13 +173,14 @@ impl Geometry {
     }
 
     /// `sources`, in the order of their frames in [`Geometry::prepare`]. The resolve writes
-    /// `transmittance` and `face_albedo`.
+    /// `transmittance`, `face_albedo` and `bin_transmittance` (the sweep bins').
     pub fn bind(
         &self,
         device: &wgpu::Device,
         sources: &[SourceInputs],
         transmittance: &wgpu::Buffer,
         face_albedo: &wgpu::Buffer,
+        bin_transmittance: &wgpu::Buffer,
     ) -> GeometryBinding {
         let volume = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lpv.geometry.volume"),
@@ -205,6 +228,8 @@ impl Geometry {
                 (5, volume.as_entire_binding()),
                 (6, transmittance.as_entire_binding()),
                 (10, face_albedo.as_entire_binding()),
+                (11, self.bin_directions.as_entire_binding()),
+                (12, bin_transmittance.as_entire_binding()),
             ],
         );
         let texels: Vec<u64> = sizes.iter().map(|&(w, h)| w as u64 * h as u64).collect();

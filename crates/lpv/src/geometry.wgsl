@@ -18,6 +18,10 @@ const SQRT_3: f32 = 1.7320508075688772;
 // (false, the default: Kaplanyan and Dachsbacher 2010), or they sum A (n.w)^2 and a face
 // blocks sqrt(A_sum Q(w)) (true).
 override SQUARED_COSINE: bool = false;
+// The sweep transport's bins per face (k^2; 0 without the sweep): the resolve also writes each
+// face's transmittance in the directions of its axis's plus-face bins (reference::sweep::
+// bin_transmittance), [face cell][axis][BINS].
+override BINS: u32 = 0u;
 
 // The projected area in direction w (basis: its bands 0 and 2) of a sum c of surfel blockings.
 fn projected_area(c: Sh6, basis: Sh6) -> f32 {
@@ -70,6 +74,9 @@ struct GeometryResolveParams {
 @group(0) @binding(6) var<storage, read_write> transmittance: array<f32>;
 // [cell][axis]: albedo (rgb) of the surfaces on the face on the cell's minus side along axis.
 @group(0) @binding(10) var<storage, read_write> face_albedo: array<vec4<f32>>;
+// The plus-face bin directions per axis, [axis][36] (reference::sweep::MAX_BINS_PER_SIDE^2).
+@group(0) @binding(11) var<uniform> bin_directions: array<vec4<f32>, 108>;
+@group(0) @binding(12) var<storage, read_write> bin_transmittance: array<f32>;
 
 // Rounded to the nearest unit; the conversion saturates, though the range leaves room for the
 // largest sum a cell can collect (docs/technique.md).
@@ -245,6 +252,27 @@ fn albedo_at(cell: u32) -> vec4<f32> {
     return vec4<f32>(v) * resolve_params.cell_areas_per_unit;
 }
 
+// The sweep bins' transmittance of the face on the minus side of cell id along axis, whose four
+// geometry cells are `corners`: per bin direction w the largest blocking of any source,
+// Q(w) / (4 |w.a|), as the five directions below.
+fn resolve_bins(id: vec3<u32>, axis: u32, corners: vec4<u32>) {
+    let res = resolve_params.grid.resolution + 1u;
+    let per_source = res * res * res;
+    let a = unit(axis);
+    var blocked: array<f32, 36>;
+    for (var s = 0u; s < resolve_params.source_count; s++) {
+        let c = corner_sum(s * per_source, corners);
+        for (var b = 0u; b < BINS; b++) {
+            let w = bin_directions[axis * 36u + b].xyz;
+            blocked[b] = max(blocked[b], 0.25 * projected_area(c, sh6_basis(w)) / abs(dot(w, a)));
+        }
+    }
+    let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS;
+    for (var b = 0u; b < BINS; b++) {
+        bin_transmittance[out + b] = 1.0 - clamp(blocked[b], 0.0, 1.0);
+    }
+}
+
 // The face on the minus side of the cell along `axis` (called with constant axes): its
 // transmittance for the five directions of reference::geometry::blocking_directions, the
 // largest blocking of any source (they see the same surfaces), and its albedo.
@@ -283,6 +311,9 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
         let b = vec4<f32>(projected_area(c, basis1), projected_area(c, basis2), projected_area(c, basis3), projected_area(c, basis4));
         slanted = max(slanted, b * scale);
     }
+    if BINS > 0u {
+        resolve_bins(id, axis, corners);
+    }
     let out = face_index(g, vec3<i32>(id)) * 15u + axis * 5u;
     transmittance[out] = 1.0 - clamp(straight, 0.0, 1.0);
     let t = vec4<f32>(1.0) - clamp(slanted, vec4<f32>(0.0), vec4<f32>(1.0));
@@ -316,6 +347,10 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
             let out = face_index(resolve_params.grid, vec3<i32>(id)) * 15u + axis * 5u;
             for (var k = 0u; k < 5u; k++) {
                 transmittance[out + k] = 1.0;
+            }
+            let bins = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS;
+            for (var b = 0u; b < BINS; b++) {
+                bin_transmittance[bins + b] = 1.0;
             }
             face_albedo[face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis] = vec4<f32>(0.0);
         }

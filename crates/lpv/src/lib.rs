@@ -27,6 +27,7 @@ mod propagate;
 pub mod reference;
 pub mod roofline;
 pub mod sh;
+mod sweep;
 pub mod timing;
 pub mod util;
 
@@ -122,6 +123,31 @@ pub struct Settings {
     /// workgroup tiles on GPUs, the plain gather on CPU adapters (lavapipe), where it measured
     /// twice as fast.
     pub propagation_kernel: PropagationKernel,
+    /// How light moves through the volume ([`Transport`]). Default [`Transport::Sweep`]
+    /// (docs/results.md, "Reach": the only transport that carries the bounce light across a
+    /// room; the paper preset keeps the papers' propagation).
+    pub transport: Transport,
+    /// Bins per cube-face side of [`Transport::Sweep`], 1 to 6 (`6 k^2` directions). Higher:
+    /// finer beams (a single VPL's light reaches cells as `6 k^2` beams; the ray effect shrinks
+    /// with `k`), cost grows with `k^2`. Default 5 (150 directions; measured in
+    /// docs/results.md against 3 and 4, whose coarser beams leak more through a thin wall).
+    pub sweep_bins: u32,
+}
+
+/// How light moves through the volume from the injected cells (docs/technique.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Transport {
+    /// The papers' iterative propagation: [`Settings::iterations`] steps of
+    /// [`Settings::propagation`], every step re-emitting what crossed a face as a cosine lobe.
+    /// In two SH bands that is a diffusion (docs/results.md, "Reach"): light piles up near its
+    /// sources and fades within a few cells.
+    #[default]
+    Propagation,
+    /// A sweep along `6 k^2` direction bins ([`Settings::sweep_bins`]): each bin's radiance
+    /// is carried slice by slice through the whole volume along its direction, as rays are, and
+    /// occluded by the geometry volume in that direction. No iteration count (light crosses the
+    /// volume in one sweep of `3 n` slices); no multiple bounces.
+    Sweep,
 }
 
 /// How `lpv.propagate` reads a cell's six neighbours; the results are the same.
@@ -161,10 +187,19 @@ impl Settings {
             multiple_bounces: false,
             half_precision_propagation: true,
             propagation_kernel: PropagationKernel::Auto,
+            transport: Transport::Propagation,
+            sweep_bins: 4,
         };
         match preset {
             Preset::Paper => paper,
-            Preset::Default => Self { light_shift_cells: 0.5, geometry_volume: true, dampening: true, ..paper },
+            Preset::Default => Self {
+                light_shift_cells: 0.5,
+                geometry_volume: true,
+                dampening: true,
+                transport: Transport::Sweep,
+                sweep_bins: 5,
+                ..paper
+            },
         }
     }
 }
@@ -182,6 +217,12 @@ impl Settings {
         }
         if self.multiple_bounces && !self.geometry_volume {
             return Err(LpvError::BouncesNeedGeometry);
+        }
+        if !(1..=reference::sweep::MAX_BINS_PER_SIDE).contains(&self.sweep_bins) {
+            return Err(LpvError::SweepBins(self.sweep_bins));
+        }
+        if self.multiple_bounces && self.transport == Transport::Sweep {
+            return Err(LpvError::SweepBounces);
         }
         if !(1..=16).contains(&self.geometry_camera_downsample) {
             return Err(LpvError::CameraDownsample(self.geometry_camera_downsample));
@@ -267,6 +308,10 @@ pub enum LpvError {
     Shift { what: &'static str, value: f32 },
     #[error("multiple bounces need the geometry volume (it is what reflects the light)")]
     BouncesNeedGeometry,
+    #[error("sweep bins {0} per cube-face side is out of range (1 to 6)")]
+    SweepBins(u32),
+    #[error("multiple bounces need the propagation transport (the sweep carries one bounce)")]
+    SweepBounces,
     #[error("geometry camera downsample {0} is out of range (1 to 16)")]
     CameraDownsample(u32),
     #[error("injection resolution {0} is out of range (a power of two from 1 to 4096)")]
@@ -333,8 +378,11 @@ pub struct Lpv {
     settings: Settings,
     downsample: downsample::Downsample,
     inject: inject::Inject,
-    propagate: propagate::Propagate,
+    transport: TransportPass,
     geometry: geometry::Geometry,
+    /// `[cell][axis][k^2]` f32 over `(n + 1)^3` cells: the sweep bins' transmittance, written by
+    /// `lpv.geometry_resolve` (one texel without the sweep).
+    bin_transmittance: wgpu::Buffer,
     /// `[cell][axis][5]` f32 over `(n + 1)^3` cells, written by `lpv.geometry_resolve`, read
     /// by `lpv.propagate`.
     transmittance: wgpu::Buffer,
@@ -349,6 +397,21 @@ pub struct Lpv {
     /// R, G, B and the luminance volume.
     volume: [wgpu::Texture; 4],
     volume_views: [wgpu::TextureView; 4],
+}
+
+/// What `lpv.propagate` runs ([`Settings::transport`]).
+enum TransportPass {
+    Propagate(propagate::Propagate),
+    Sweep(sweep::Sweep),
+}
+
+/// Bytes of the sweep bins' transmittance (a placeholder texel when nothing reads it).
+fn bin_transmittance_bytes(s: &Settings) -> u64 {
+    if s.transport == Transport::Sweep && s.geometry_volume {
+        sweep::transmittance_bytes(s.grid_resolution, s.sweep_bins)
+    } else {
+        4
+    }
 }
 
 impl Lpv {
@@ -396,17 +459,46 @@ impl Lpv {
         };
         let transmittance = face_buffer("lpv.geometry.transmittance", geometry::TRANSMITTANCE_PER_CELL);
         let face_albedo = face_buffer("lpv.geometry.face_albedo", geometry::FACE_ALBEDO_PER_CELL);
+        let bin_transmittance = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lpv.geometry.bin_transmittance"),
+            size: bin_transmittance_bytes(settings),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let config = settings.propagate_config(device.adapter_info().device_type);
-        let propagate =
-            propagate::Propagate::new(device, n, config, &a, &accum, &volume_views, &transmittance, &face_albedo);
-        let geometry = geometry::Geometry::new(device, n, settings.occlusion_model);
+        let transport = match settings.transport {
+            Transport::Propagation => TransportPass::Propagate(propagate::Propagate::new(
+                device,
+                n,
+                config,
+                &a,
+                &accum,
+                &volume_views,
+                &transmittance,
+                &face_albedo,
+            )),
+            Transport::Sweep => TransportPass::Sweep(sweep::Sweep::new(
+                device,
+                n,
+                settings.sweep_bins,
+                settings.geometry_volume,
+                settings.dampening,
+                &a,
+                &accum,
+                &volume_views,
+                &bin_transmittance,
+            )),
+        };
+        let sweep_bins = if settings.transport == Transport::Sweep { settings.sweep_bins } else { 0 };
+        let geometry = geometry::Geometry::new(device, n, settings.occlusion_model, sweep_bins);
         let apply = apply::Apply::new(device, width, height, settings.dampening);
         Ok(Self {
             settings: settings.clone(),
             downsample,
             inject,
-            propagate,
+            transport,
             geometry,
+            bin_transmittance,
             transmittance,
             face_albedo,
             apply,
@@ -446,9 +538,21 @@ impl Lpv {
             Allocation::Texture2d { label: "lpv.indirect", width, height },
             Allocation::Texture2d { label: "lpv.vpl", width: rsm_size, height: rsm_size },
         ];
-        list.extend(
-            propagate::buffer_bytes(n, config).into_iter().map(|(label, bytes)| Allocation::Buffer { label, bytes }),
-        );
+        match settings.transport {
+            Transport::Propagation => list.extend(
+                propagate::buffer_bytes(n, config)
+                    .into_iter()
+                    .map(|(label, bytes)| Allocation::Buffer { label, bytes }),
+            ),
+            Transport::Sweep => {
+                let state = sweep::state_bytes(n, settings.sweep_bins);
+                list.push(Allocation::Buffer { label: "lpv.sweep.state.x/y", bytes: state });
+            }
+        }
+        list.push(Allocation::Buffer {
+            label: "lpv.geometry.bin_transmittance",
+            bytes: bin_transmittance_bytes(settings),
+        });
         if settings.geometry_volume {
             list.push(Allocation::Buffer {
                 label: "lpv.geometry.volume",
@@ -546,7 +650,7 @@ impl Lpv {
                     downsample: self.settings.geometry_camera_downsample,
                 }))
                 .collect();
-            self.geometry.bind(device, &sources, &self.transmittance, &self.face_albedo)
+            self.geometry.bind(device, &sources, &self.transmittance, &self.face_albedo, &self.bin_transmittance)
         });
         Ok(LpvBindings {
             rsms: rsms.iter().map(|r| self.downsample.bind(device, r)).collect(),
@@ -578,7 +682,10 @@ impl Lpv {
             self.downsample.prepare_rsm(queue, b, grid, f, shift);
         }
         self.inject.prepare(queue, grid);
-        self.propagate.prepare(queue, grid);
+        match &self.transport {
+            TransportPass::Propagate(p) => p.prepare(queue, grid),
+            TransportPass::Sweep(s) => s.prepare(queue, grid),
+        }
         if let Some(g) = &bindings.geometry {
             // Only multiple bounces read the albedo volume: without them no source reads albedo.
             let bounces = self.settings.multiple_bounces;
@@ -667,11 +774,17 @@ impl Lpv {
     /// the last [`Lpv::encode_geometry`] when the geometry volume is on.
     pub fn encode_propagation(&self, encoder: &mut wgpu::CommandEncoder, timer: Option<&mut timing::GpuTimer>) {
         let label = Self::PASSES[4];
+        if let TransportPass::Sweep(s) = &self.transport {
+            s.encode_start(encoder);
+        }
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(label),
             timestamp_writes: timer.and_then(|t| t.compute(label)),
         });
-        self.propagate.dispatch(&mut pass, self.settings.iterations);
+        match &self.transport {
+            TransportPass::Propagate(p) => p.dispatch(&mut pass, self.settings.iterations),
+            TransportPass::Sweep(s) => s.dispatch(&mut pass),
+        }
     }
 
     /// `lpv.apply`: the volume textures onto the G-buffer, into [`LpvOutputs::indirect`].
@@ -717,6 +830,14 @@ impl Lpv {
         &self.transmittance
     }
 
+    /// The sweep bins' transmittance `lpv.geometry_resolve` writes with [`Transport::Sweep`] and
+    /// the geometry volume: `[cell][axis][k^2]` f32 over `(n + 1)^3` cells, the face on the
+    /// cell's minus side along `axis`, in the plus face's bin directions of
+    /// [`reference::sweep::sweep_bins`]. Writable like the transmittance.
+    pub fn bin_transmittance_buffer(&self) -> &wgpu::Buffer {
+        &self.bin_transmittance
+    }
+
     /// The face albedo `lpv.geometry_resolve` writes: `[cell][axis]` rgba f32 (a unused), the
     /// face on the cell's minus side along `axis`. Writable (`COPY_DST`) like the transmittance.
     pub fn face_albedo_buffer(&self) -> &wgpu::Buffer {
@@ -744,7 +865,7 @@ impl Lpv {
     pub fn pass_costs(&self, bindings: &LpvBindings) -> Vec<cost::PassCost> {
         let out = self.apply.output.size();
         cost::passes(&cost::CostInputs {
-            flux_steps: self.propagate.flux(),
+            flux_steps: matches!(&self.transport, TransportPass::Propagate(p) if p.flux()),
             settings: self.settings.clone(),
             elements: cost::Elements::of(&self.settings),
             rsm_size: self.downsample.rsm_size,
@@ -763,7 +884,11 @@ impl Lpv {
             + self.volume.iter().map(util::texture_bytes).sum::<u64>()
             + self.downsample.gpu_bytes()
             + self.inject.gpu_bytes()
-            + self.propagate.gpu_bytes()
+            + self.bin_transmittance.size()
+            + match &self.transport {
+                TransportPass::Propagate(p) => p.gpu_bytes(),
+                TransportPass::Sweep(s) => s.gpu_bytes(),
+            }
             + self.apply.gpu_bytes()
     }
 }

@@ -737,7 +737,15 @@ struct GeometryScene {
     _textures: Vec<wgpu::Texture>,
 }
 
-fn geometry_scene(seed: u64, camera: (u32, u32), downsample: u32, model: lpv::OcclusionModel) -> GeometryScene {
+/// `sweep_bins`: with the sweep transport (and so without multiple bounces, which alone fill the
+/// albedo volume), its bins' transmittance is resolved too.
+fn geometry_scene(
+    seed: u64,
+    camera: (u32, u32),
+    downsample: u32,
+    model: lpv::OcclusionModel,
+    sweep_bins: Option<u32>,
+) -> GeometryScene {
     let ctx = gpu();
     let mut rng = Rand::seed_from_u64(seed);
     let grid = placement();
@@ -758,7 +766,9 @@ fn geometry_scene(seed: u64, camera: (u32, u32), downsample: u32, model: lpv::Oc
         injection_resolution: 16,
         geometry_volume: true,
         // The albedo volume is filled for multiple bounces only.
-        multiple_bounces: true,
+        multiple_bounces: sweep_bins.is_none(),
+        transport: if sweep_bins.is_some() { lpv::Transport::Sweep } else { lpv::Transport::Propagation },
+        sweep_bins: sweep_bins.unwrap_or(1),
         geometry_camera_downsample: downsample,
         occlusion_model: model,
         ..Settings::preset(Preset::Paper)
@@ -814,7 +824,7 @@ impl GeometryScene {
 /// plus the f32 arithmetic of each surfel's area and SH projection as before fixed point,
 /// 1e-4 relative and 1e-5 of the largest coefficient.
 fn geometry_volume_matches_cpu_with(seed: u64, camera: (u32, u32), downsample: u32, model: lpv::OcclusionModel) {
-    let scene = geometry_scene(seed, camera, downsample, model);
+    let scene = geometry_scene(seed, camera, downsample, model, None);
     let (ctx, grid) = (&scene.ctx, scene.grid);
     let want = reference::geometry::inject_geometry(&scene.surfels, &grid, model);
     let got = scene.run();
@@ -919,7 +929,7 @@ fn downsampled_camera_geometry_matches_cpu() {
 
 #[test]
 fn geometry_volume_is_the_same_bits_every_run() {
-    let scene = geometry_scene(23, (128, 96), 1, lpv::OcclusionModel::SquaredCosine);
+    let scene = geometry_scene(23, (128, 96), 1, lpv::OcclusionModel::SquaredCosine, None);
     let first = scene.run();
     assert!(first.iter().filter(|&&v| v != 0).count() > first.len() / 8, "the volume is nearly empty");
     for run in 1..4 {
@@ -978,5 +988,92 @@ fn occluded_propagation_matches_cpu_with(bounces: bool) {
         };
         let diff = open.cells.iter().zip(&want.cells).map(|(a, b)| (a[0][0] - b[0][0]).abs()).fold(0.0, f64::max);
         assert!(diff > 0.1, "{scheme:?}: occlusion changed nothing ({diff})");
+    }
+}
+
+/// The sweep bins' transmittance that `lpv.geometry_resolve` writes, against
+/// `reference::sweep::bin_transmittance` of the geometry volume as read back.
+#[test]
+fn sweep_bin_transmittance_matches_cpu() {
+    for (model, k) in [(lpv::OcclusionModel::AbsCosine, 5), (lpv::OcclusionModel::SquaredCosine, 2)] {
+        let scene = geometry_scene(41, (64, 48), 1, model, Some(k));
+        let got = scene.run();
+        let unit = scene.bindings.geometry_volume_unit().expect("geometry volume on");
+        let n = scene.grid.resolution;
+        let cells = (n as usize + 1).pow(3);
+        let mut read = reference::geometry::inject_geometry(&scene.surfels, &scene.grid, model);
+        for (s, src) in read.sources.iter_mut().enumerate() {
+            for (c, sh) in src.iter_mut().enumerate() {
+                for (j, v) in sh.iter_mut().enumerate() {
+                    *v = got[(s * cells + c) * 6 + j] as f64 * unit;
+                }
+            }
+        }
+        let want = reference::sweep::bin_transmittance(&read, n, k);
+        let got_t = f32s(&scene.ctx.read_buffer(scene.lpv.bin_transmittance_buffer()).unwrap());
+        assert_eq!(got_t.len(), want.values.len());
+        let mut partial = 0;
+        for (i, (&g, &w)) in got_t.iter().zip(&want.values).enumerate() {
+            assert!((g as f64 - w).abs() < 1e-5, "{model:?} k {k}: bin transmittance {i}: GPU {g} CPU {w}");
+            partial += (w > 0.0 && w < 1.0) as usize;
+        }
+        assert!(partial > cells, "{model:?}: only {partial} partly blocked bin faces: the test checks too little");
+    }
+}
+
+/// The sweep on the GPU against `reference::sweep::sweep`, on random volumes (an odd size too,
+/// where both faces of an axis meet in the middle slice) with and without random bin
+/// transmittance. Tolerance: f32 sums of a few hundred terms, 1e-5 of the largest coefficient.
+#[test]
+fn sweep_matches_cpu() {
+    for (n, k, occluded, seed) in [(8, 5, false, 51), (7, 2, true, 52), (6, 4, true, 53)] {
+        let ctx = gpu();
+        let mut rng = Rand::seed_from_u64(seed);
+        let input = random_volume(&mut rng, n);
+        let t = reference::sweep::BinTransmittance {
+            resolution: n,
+            k,
+            values: (0..(n as usize + 1).pow(3) * 3 * (k * k) as usize).map(|_| rng.random_range(0.0..1.0)).collect(),
+        };
+        let want = reference::sweep::sweep(&input, k, occluded.then_some(&t));
+        let settings = Settings {
+            grid_resolution: n,
+            injection_resolution: 4,
+            geometry_volume: occluded,
+            transport: lpv::Transport::Sweep,
+            sweep_bins: k,
+            dampening: true,
+            ..Settings::preset(Preset::Paper)
+        };
+        let lpv = Lpv::new(&ctx.device, &settings, 4, 4, 4).expect("valid settings");
+        let dummy = Dummy::new(&ctx);
+        let (dv, cv) = (dummy.depth.create_view(&Default::default()), dummy.color.create_view(&Default::default()));
+        let bindings = lpv.bind(&ctx.device, &[], &GBufferInputs { depth: &dv, normal: &cv, albedo: &cv }).unwrap();
+        let frame = FrameParams { placement: placement_n(n), rsms: &[], world_from_clip: Mat4::IDENTITY };
+        lpv.prepare(&ctx.queue, &bindings, &frame).unwrap();
+        upload_grid(&ctx, &lpv, &input);
+        if occluded {
+            let flat: Vec<f32> = t.values.iter().map(|&v| v as f32).collect();
+            ctx.queue.write_buffer(lpv.bin_transmittance_buffer(), 0, bytemuck::cast_slice(&flat));
+        }
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        lpv.encode_propagation(&mut enc, None);
+        ctx.queue.submit([enc.finish()]);
+        ctx.check().expect("no validation errors");
+        let label = format!("sweep n {n} k {k} occluded {occluded}");
+        compare_grid(&f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap()), &want, 1e-5, &label);
+        // The resolved textures hold the same sum, in half precision.
+        let textures = read_volume(&ctx, &lpv);
+        let flat: Vec<f32> =
+            (0..3).flat_map(|ch| textures.cells.iter().flat_map(move |c| c[ch].map(|v| v as f32))).collect();
+        compare_grid(&flat, &want, 2e-3, &format!("{label}, textures"));
+        // The sweep moved light: the sum is not the injected volume.
+        let moved = want.cells.iter().zip(&input.cells).map(|(a, b)| (a[0][0] - b[0][0]).abs()).fold(0.0, f64::max);
+        assert!(moved > 0.1, "{label}: the sweep added nothing ({moved})");
+        if occluded {
+            let open = reference::sweep::sweep(&input, k, None);
+            let diff = open.cells.iter().zip(&want.cells).map(|(a, b)| (a[0][0] - b[0][0]).abs()).fold(0.0, f64::max);
+            assert!(diff > 0.1, "{label}: the transmittance changed nothing ({diff})");
+        }
     }
 }

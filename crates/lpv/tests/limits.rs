@@ -70,7 +70,11 @@ fn every_buffer_is_checked_against_the_adapter_before_allocation() {
     assert!(lpv.is_ok(), "{:?}", lpv.err().map(|e| e.to_string()));
     device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
     assert!(errors.lock().unwrap().is_empty(), "validation errors: {:?}", errors.lock().unwrap());
-    // The geometry volume grows with the RSMs bound: eight of them do not fit where one does.
+    // The geometry volume grows with the RSMs bound: eight of them do not fit where one does
+    // (with the propagation transport, whose largest buffers are smaller than the sweep's bin
+    // transmittance, which outgrows eight RSMs' geometry volume).
+    let settings = Settings { transport: lpv::Transport::Propagation, ..settings };
+    let (device, _) = device_with_buffer_limit(largest_buffer(&settings, &probe, 1).1);
     let eight = Lpv::check_limits(&device, &settings, 256, 64, 64, 8);
     assert!(
         matches!(eight, Err(LpvError::BufferTooLarge { label: "lpv.geometry.volume", .. })),

@@ -266,6 +266,24 @@ impl FaceTransmittance {
     }
 }
 
+/// The blocking (0 to 1) of the face on the minus side of cell `c` along `axis`, for light in
+/// direction `w` (either sign): as described above [`FaceTransmittance`].
+pub fn face_blocking(gv: &GeometryVolume, c: IVec3, axis: usize, w: DVec3) -> f64 {
+    let (e1, e2) = (unit(axis + 1), unit(axis + 2));
+    let corners = [c, c + e1, c + e2, c + e1 + e2].map(|k| gv.index(k).expect("k <= n"));
+    let mut b: f64 = 0.0;
+    for src in &gv.sources {
+        let mut sum = [0.0; 6];
+        for &k in &corners {
+            for (s, v) in sum.iter_mut().zip(&src[k]) {
+                *s += v;
+            }
+        }
+        b = b.max(gv.model.blocking(&sum, w) / (4.0 * w[axis].abs()));
+    }
+    b.clamp(0.0, 1.0)
+}
+
 pub fn face_transmittance(gv: &GeometryVolume, resolution: u32) -> FaceTransmittance {
     let n = resolution as i32;
     let mut out = FaceTransmittance { resolution, cells: vec![[[1.0; 5]; 3]; (resolution as usize + 1).pow(3)] };
@@ -275,20 +293,8 @@ pub fn face_transmittance(gv: &GeometryVolume, resolution: u32) -> FaceTransmitt
                 let c = IVec3::new(x, y, z);
                 let i = face_cell(n, c);
                 for axis in boundary_axes(n, c) {
-                    let (e1, e2) = (unit(axis + 1), unit(axis + 2));
-                    let corners = [c, c + e1, c + e2, c + e1 + e2].map(|k| gv.index(k).expect("k <= n"));
                     for (d, w) in blocking_directions(axis).into_iter().enumerate() {
-                        let mut b: f64 = 0.0;
-                        for src in &gv.sources {
-                            let mut sum = [0.0; 6];
-                            for &k in &corners {
-                                for (s, v) in sum.iter_mut().zip(&src[k]) {
-                                    *s += v;
-                                }
-                            }
-                            b = b.max(gv.model.blocking(&sum, w) / (4.0 * w[axis]));
-                        }
-                        out.cells[i][axis][d] = 1.0 - b.clamp(0.0, 1.0);
+                        out.cells[i][axis][d] = 1.0 - face_blocking(gv, c, axis, w);
                     }
                 }
             }

@@ -6,6 +6,7 @@
 //! cross-section, `I / h^2` (W m^-2 sr^-1, the cell's radiance), see `docs/technique.md`.
 
 pub mod geometry;
+pub mod sweep;
 
 use crate::grid::GridPlacement;
 use crate::sh::{self, Sh4};

@@ -1,0 +1,371 @@
+//! CPU reference of the sweep transport (issue 10): light carried through the volume along
+//! discrete directions, ballistically, instead of re-emitted at every step.
+//!
+//! The sphere of directions is cut into bins by a cube map: each of the six faces (dominant
+//! axis `a`, sign `s`) into `k x k` squares of its plane coordinates `(u, v)`, the direction
+//! `s e_a + u e1 + v e2` over `|.|` with `e1 = e[(a + 1) % 3]`, `e2 = e[(a + 2) % 3]` and
+//! `u, v` in `[-1, 1]`. A bin holds, per cell and colour, the radiance travelling in it (its
+//! mean over the bin's solid angle). Light of a face's bins is carried slice by slice along
+//! the face's axis (a sweep): from the plane of cell centres at slice `t` to the next it moves
+//! by the bin's mean tangent `(u_m, v_m)` across, read back by bilinear interpolation in the
+//! previous slice. Radiance is constant along a ray, so nothing spreads but the interpolation,
+//! and light crosses the whole volume in one sweep, whatever the distance.
+//!
+//! Per bin `m` the quantities (docs/technique.md, "Sweep transport"):
+//! - `basis_m = int_bin Y(w) dw`: a cell of SH radiance `L` emits into the bin the flux per
+//!   `h^2` of `L . basis_m`, and bin radiance `L_m` adds `L_m basis_m` to a cell's SH radiance;
+//! - `projected_m = int_bin |w.e_a| dw`: radiance `L_m` carries the flux `L_m projected_m h^2`
+//!   through one cell's face of a slice, so a source's bin radiance is
+//!   `L . basis_m / projected_m` and the flux through every slice is the flux emitted;
+//! - the shift `(u_m, v_m)`: the bin's mean direction `int_bin w dw` in plane coordinates.
+//!
+//! Units as in the rest of the reference: the volume holds SH radiance `I / h^2`.
+
+use super::geometry::{face_blocking, GeometryVolume};
+use super::ShGrid;
+use crate::sh::{self, Sh4};
+use glam::{DVec2, DVec3, IVec3};
+
+/// Largest `k` (bins per cube-face side) the GPU supports: `6 k^2` bins.
+pub const MAX_BINS_PER_SIDE: u32 = 6;
+
+/// One direction bin of the sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SweepBin {
+    /// The dominant axis (0, 1, 2) and its sign (+1, -1).
+    pub axis: usize,
+    pub sign: i32,
+    /// The square within the face: `p` along `e1`, `q` along `e2`, each `0..k`.
+    pub p: u32,
+    pub q: u32,
+    /// Unit mean direction, `int_bin w dw` normalised.
+    pub direction: DVec3,
+    /// Solid angle (sr).
+    pub solid_angle: f64,
+    /// `int_bin Y(w) dw`.
+    pub basis: Sh4,
+    /// `int_bin |w.e_a| dw`.
+    pub projected: f64,
+    /// Cells moved along `e1` and `e2` per cell along the axis.
+    pub shift: DVec2,
+}
+
+/// Gauss-Legendre nodes and weights on `[-1, 1]` (Newton on the Legendre recurrence).
+fn gauss_legendre(m: usize) -> Vec<(f64, f64)> {
+    (0..m)
+        .map(|i| {
+            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (m as f64 + 0.5)).cos();
+            let mut dp = 1.0;
+            for _ in 0..100 {
+                let (mut p0, mut p1) = (1.0, x);
+                for j in 2..=m {
+                    let p2 = ((2 * j - 1) as f64 * x * p1 - (j - 1) as f64 * p0) / j as f64;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                dp = m as f64 * (x * p1 - p0) / (x * x - 1.0);
+                let dx = p1 / dp;
+                x -= dx;
+                if dx.abs() < 1e-16 {
+                    break;
+                }
+            }
+            (x, 2.0 / ((1.0 - x * x) * dp * dp))
+        })
+        .collect()
+}
+
+/// The unit direction of plane coordinates `(u, v)` on the face of `axis` and `sign`.
+pub fn face_direction(axis: usize, sign: i32, u: f64, v: f64) -> DVec3 {
+    let mut w = DVec3::ZERO;
+    w[axis] = sign as f64;
+    w[(axis + 1) % 3] = u;
+    w[(axis + 2) % 3] = v;
+    w.normalize()
+}
+
+/// The `6 k^2` bins, face by face in the order `+x, -x, +y, -y, +z, -z`, within a face `p`
+/// fastest. Integrals by 24-point Gauss-Legendre per coordinate over each square, with
+/// `dw = du dv / (1 + u^2 + v^2)^(3/2)`: exact to about 1e-13 for these smooth integrands.
+pub fn sweep_bins(k: u32) -> Vec<SweepBin> {
+    let gl = gauss_legendre(24);
+    let mut bins = Vec::with_capacity(6 * (k * k) as usize);
+    for axis in 0..3 {
+        for sign in [1, -1] {
+            for q in 0..k {
+                for p in 0..k {
+                    let edge = |i: u32| -1.0 + 2.0 * i as f64 / k as f64;
+                    let (u0, u1, v0, v1) = (edge(p), edge(p + 1), edge(q), edge(q + 1));
+                    let (mut omega, mut basis, mut projected, mut mean) = (0.0, [0.0; 4], 0.0, DVec3::ZERO);
+                    for &(x, wx) in &gl {
+                        for &(y, wy) in &gl {
+                            let u = 0.5 * (u0 + u1) + 0.5 * (u1 - u0) * x;
+                            let v = 0.5 * (v0 + v1) + 0.5 * (v1 - v0) * y;
+                            let r2 = 1.0 + u * u + v * v;
+                            let dw = wx * wy * 0.25 * (u1 - u0) * (v1 - v0) / (r2 * r2.sqrt());
+                            let w = face_direction(axis, sign, u, v);
+                            omega += dw;
+                            sh::sh_add_scaled(&mut basis, &sh::sh_basis(w), dw);
+                            projected += dw * w[axis].abs();
+                            mean += w * dw;
+                        }
+                    }
+                    let direction = mean.normalize();
+                    let along = direction[axis].abs();
+                    let shift = DVec2::new(direction[(axis + 1) % 3] / along, direction[(axis + 2) % 3] / along);
+                    bins.push(SweepBin { axis, sign, p, q, direction, solid_angle: omega, basis, projected, shift });
+                }
+            }
+        }
+    }
+    bins
+}
+
+/// Per light-volume cell `c` (0 to `n` per axis, as [`super::geometry::FaceTransmittance`]),
+/// the transmittance of the face on its minus side along each axis for the directions of the
+/// `k^2` bins of that axis's plus face (blocking is even, so the bin `(k-1-p, k-1-q)` of the
+/// minus face has the same). `[cell][axis][p + k q]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BinTransmittance {
+    pub resolution: u32,
+    pub k: u32,
+    pub values: Vec<f64>,
+}
+
+impl BinTransmittance {
+    fn index(&self, owner: IVec3, axis: usize, slot: u32) -> usize {
+        let m = self.resolution as i32 + 1;
+        let cell = (owner.x + m * (owner.y + m * owner.z)) as usize;
+        (cell * 3 + axis) * (self.k * self.k) as usize + slot as usize
+    }
+
+    /// The transmittance of the face light of `bin` crosses leaving cell `c` downstream.
+    pub fn leaving(&self, c: IVec3, bin: &SweepBin) -> f64 {
+        let mut owner = c;
+        if bin.sign > 0 {
+            owner[bin.axis] += 1;
+        }
+        self.values[self.index(owner, bin.axis, transmittance_slot(bin, self.k))]
+    }
+}
+
+/// The slot of [`BinTransmittance`] that holds `bin`'s direction.
+pub fn transmittance_slot(bin: &SweepBin, k: u32) -> u32 {
+    if bin.sign > 0 {
+        bin.p + k * bin.q
+    } else {
+        (k - 1 - bin.p) + k * (k - 1 - bin.q)
+    }
+}
+
+/// [`BinTransmittance`] of a geometry volume, by the same face blocking as the propagation
+/// faces' ([`face_blocking`]) in each plus-face bin's mean direction.
+pub fn bin_transmittance(gv: &GeometryVolume, resolution: u32, k: u32) -> BinTransmittance {
+    let n = resolution as i32;
+    let bins = sweep_bins(k);
+    let kk = (k * k) as usize;
+    let mut out = BinTransmittance { resolution, k, values: vec![1.0; (resolution as usize + 1).pow(3) * 3 * kk] };
+    for z in 0..=n {
+        for y in 0..=n {
+            for x in 0..=n {
+                let c = IVec3::new(x, y, z);
+                for axis in 0..3 {
+                    if c[(axis + 1) % 3] >= n || c[(axis + 2) % 3] >= n {
+                        continue;
+                    }
+                    for bin in bins.iter().filter(|b| b.axis == axis && b.sign > 0) {
+                        let i = out.index(c, axis, bin.p + k * bin.q);
+                        out.values[i] = 1.0 - face_blocking(gv, c, axis, bin.direction);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The cell at slice `s` along `axis` and `(i, j)` along `e1`, `e2`.
+fn cell_at(axis: usize, s: i32, i: i32, j: i32) -> IVec3 {
+    let mut c = IVec3::ZERO;
+    c[axis] = s;
+    c[(axis + 1) % 3] = i;
+    c[(axis + 2) % 3] = j;
+    c
+}
+
+/// Bilinear read of an `n x n` slice (`i` fastest) at `(x, y)`, zero outside.
+fn bilinear(slice: &[[f64; 3]], n: i32, x: f64, y: f64) -> [f64; 3] {
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let mut out = [0.0; 3];
+    for (dy, wy) in [(0, 1.0 - fy), (1, fy)] {
+        for (dx, wx) in [(0, 1.0 - fx), (1, fx)] {
+            let (i, j) = (x0 as i32 + dx, y0 as i32 + dy);
+            let w = wx * wy;
+            if w == 0.0 || i < 0 || j < 0 || i >= n || j >= n {
+                continue;
+            }
+            for (o, v) in out.iter_mut().zip(slice[(i + n * j) as usize]) {
+                *o += w * v;
+            }
+        }
+    }
+    out
+}
+
+/// The sweep: the injected volume plus, per cell, `sum_m L_m basis_m` over the light that
+/// reaches it in every bin. Each bin's light starts at its source cells, `L . basis_m /
+/// projected_m`, and is carried from slice to slice; the face it crosses leaving a cell
+/// multiplies what arrived there (the light emitted in a cell crosses its first face
+/// unoccluded, as the first propagation step: its own surface lies on it), and a cell counts
+/// what arrives, not what it emits.
+pub fn sweep(injected: &ShGrid, k: u32, transmittance: Option<&BinTransmittance>) -> ShGrid {
+    let n = injected.resolution as i32;
+    let mut out = injected.clone();
+    for bin in sweep_bins(k) {
+        let mut previous = vec![[0.0; 3]; (n * n) as usize];
+        for t in 0..n {
+            let s = if bin.sign > 0 { t } else { n - 1 - t };
+            let mut next = vec![[0.0; 3]; (n * n) as usize];
+            for j in 0..n {
+                for i in 0..n {
+                    let c = cell_at(bin.axis, s, i, j);
+                    let arriving = if t == 0 {
+                        [0.0; 3]
+                    } else {
+                        bilinear(&previous, n, i as f64 - bin.shift.x, j as f64 - bin.shift.y)
+                    };
+                    let idx = out.index(c).expect("inside");
+                    let leaving = transmittance.map_or(1.0, |tr| tr.leaving(c, &bin));
+                    for ch in 0..3 {
+                        sh::sh_add_scaled(&mut out.cells[idx][ch], &bin.basis, arriving[ch]);
+                        let emitted = sh::sh_dot(&injected.cells[idx][ch], &bin.basis) / bin.projected;
+                        next[(i + n * j) as usize][ch] = leaving * arriving[ch] + emitted;
+                    }
+                }
+            }
+            previous = next;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// Solid angle of the square `[0, u] x [0, v]` of a cube face at unit distance.
+    fn corner_solid_angle(u: f64, v: f64) -> f64 {
+        (u * v / (1.0 + u * u + v * v).sqrt()).atan()
+    }
+
+    #[test]
+    fn bins_cover_the_sphere_with_their_closed_form_solid_angles() {
+        for k in 1..=MAX_BINS_PER_SIDE {
+            let bins = sweep_bins(k);
+            assert_eq!(bins.len(), 6 * (k * k) as usize);
+            let total: f64 = bins.iter().map(|b| b.solid_angle).sum();
+            assert!((total - 4.0 * PI).abs() < 1e-11, "k {k}: {total}");
+            for b in &bins {
+                let edge = |i: u32| -1.0 + 2.0 * i as f64 / k as f64;
+                let f = corner_solid_angle;
+                let (u0, u1, v0, v1) = (edge(b.p), edge(b.p + 1), edge(b.q), edge(b.q + 1));
+                let want = f(u1, v1) - f(u0, v1) - f(u1, v0) + f(u0, v0);
+                assert!((b.solid_angle - want).abs() < 1e-12, "k {k}: {} vs {want}", b.solid_angle);
+                assert!((b.basis[0] - sh::SH_C0 * b.solid_angle).abs() < 1e-12);
+                assert!(b.shift.x.abs() <= 1.0 && b.shift.y.abs() <= 1.0);
+            }
+            // The bins' bases sum to the projection of a constant: radiance 1 everywhere is
+            // SH (2 sqrt(pi), 0, 0, 0); and their projected solid angles per face to pi.
+            let mut sum = [0.0; 4];
+            for b in &bins {
+                sh::sh_add_scaled(&mut sum, &b.basis, 1.0);
+            }
+            assert!((sum[0] - 2.0 * PI.sqrt()).abs() < 1e-11 && sum[1..].iter().all(|c| c.abs() < 1e-12));
+            // Per face, the projected solid angle of the unit square at unit distance on each
+            // quadrant: (1/2) (a / sqrt(1 + a^2) atan(b / sqrt(1 + a^2)) + the same with a, b
+            // swapped), a = b = 1.
+            let quadrant = 0.5f64.sqrt() * 0.5f64.sqrt().atan();
+            let face: f64 = bins.iter().filter(|b| b.axis == 1 && b.sign < 0).map(|b| b.projected).sum();
+            assert!((face - 4.0 * quadrant).abs() < 1e-11, "projected solid angle of a face {face}");
+        }
+    }
+
+    #[test]
+    fn minus_face_bins_mirror_the_plus_face_slots() {
+        let k = 3;
+        let bins = sweep_bins(k);
+        for b in bins.iter().filter(|b| b.sign < 0) {
+            let slot = transmittance_slot(b, k);
+            let plus = bins.iter().find(|p| p.axis == b.axis && p.sign > 0 && p.p + k * p.q == slot).unwrap();
+            assert!((plus.direction + b.direction).length() < 1e-12, "{b:?} vs {plus:?}");
+        }
+    }
+
+    /// An isotropic source of radiance 1 in the centre cell of an empty volume.
+    fn point_source(n: u32) -> ShGrid {
+        let mut g = ShGrid::zeros(n);
+        let c = (n / 2) as i32;
+        let i = g.index(IVec3::splat(c)).unwrap();
+        g.cells[i] = [[2.0 * PI.sqrt(), 0.0, 0.0, 0.0]; 3];
+        g
+    }
+
+    #[test]
+    fn a_point_source_gives_the_inverse_square_law_summed_over_a_square_of_cells() {
+        // Cell by cell the sweep has ray effects (each bin's light a beam), but summed over a
+        // square of cells facing the source it is the vacuum's (within 5 % from k = 4 on: the
+        // bins of the other axes cross the square's slab at grazing angles, in one or two
+        // slices by their phase; with k = 3 that is 11 %): per cell the two-band
+        // irradiance of a beam from w, I / d^2 (1/4 + (1/2) w.x) on a surface facing -x (the
+        // clamped cosine's bands 0 and 1), so what the square receives is the sum of that.
+        // An isotropic source of radiance 1 over h^2 = 1: intensity 2 sqrt(pi) Y0,0 = 1.
+        let n = 41;
+        let src = point_source(n);
+        let c = (n / 2) as i32;
+        for k in [4, 5] {
+            let swept = sweep(&src, k, None);
+            for (r, half) in [(4, 8), (8, 16), (12, 16)] {
+                let (mut got, mut want) = (0.0, 0.0);
+                for j in -half..=half {
+                    for i in -half..=half {
+                        let cell = swept.get(IVec3::new(c + r, c + i, c + j)).unwrap();
+                        got += sh::sh_irradiance(&cell[0], DVec3::X);
+                        let d = DVec3::new(r as f64, i as f64, j as f64);
+                        want += (0.25 + 0.5 * d.x / d.length()) / d.length_squared();
+                    }
+                }
+                assert!((got / want - 1.0).abs() < 0.05, "k {k}, r {r}: {got} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_sweep_is_symmetric_under_the_volume_s_mirror_images() {
+        let n = 9;
+        let mut g = ShGrid::zeros(n);
+        let c = IVec3::new(2, 4, 6);
+        let i = g.index(c).unwrap();
+        g.cells[i] = [[1.0, 0.3, -0.2, 0.5]; 3];
+        let swept = sweep(&g, 2, None);
+        // Mirror in x: the source at n - 1 - x with band-1 x negated.
+        let mut m = ShGrid::zeros(n);
+        let mc = IVec3::new(n as i32 - 1 - c.x, c.y, c.z);
+        let mi = m.index(mc).unwrap();
+        m.cells[mi] = [[1.0, 0.3, -0.2, -0.5]; 3];
+        let mswept = sweep(&m, 2, None);
+        for z in 0..n as i32 {
+            for y in 0..n as i32 {
+                for x in 0..n as i32 {
+                    let a = swept.get(IVec3::new(x, y, z)).unwrap()[0];
+                    let b = mswept.get(IVec3::new(n as i32 - 1 - x, y, z)).unwrap()[0];
+                    let b = [b[0], b[1], b[2], -b[3]];
+                    for (p, q) in a.iter().zip(b) {
+                        assert!((p - q).abs() < 1e-12, "{x} {y} {z}: {a:?} vs {b:?}");
+                    }
+                }
+            }
+        }
+    }
+}
