@@ -5,8 +5,9 @@
 #     schemes and for a trial of two grid levels;
 #  2. the built-in cornell box at 320x180 against tools/reference/cornell: mean indirect
 #     luminance per fifth of the width (the box spans the middle three), energy and relative MAE,
-#     for the defaults and variants that separate transport (iterations, finer grids, the
-#     scheme), occlusion, dampening and the VPL shifts;
+#     for the defaults (the sweep transport) and its bins, and for the propagation transport
+#     with the variants that separate transport (iterations, finer grids, the scheme),
+#     occlusion, dampening and the VPL shifts;
 #  3. cornell_sun at 256x256 and the atrium's shaded gallery (camera 1) at 320x180 against their
 #     references, and the thin-wall leak, for the same variants.
 # Prints Markdown tables. Usage: tools/reach.sh [--no-transport]
@@ -42,20 +43,21 @@ if [ "$transport" = 1 ]; then
 fi
 
 rows=(
-    "defaults|"
-    "--occlusion-model squared-cosine|--occlusion-model squared-cosine"
-    "squared-cosine, --iterations 256|--occlusion-model squared-cosine --iterations 256"
-    "--iterations 64|--iterations 64"
-    "--iterations 128|--iterations 128"
-    "--iterations 256|--iterations 256"
-    "--grid 64 (64 iterations)|--grid 64"
-    "--grid 96, 192 iterations|--grid 96 --iterations 192"
-    "--propagation five|--propagation five"
-    "--occlusion off|--occlusion off"
-    "--occlusion off --iterations 256|--occlusion off --iterations 256"
-    "--dampening off|--dampening off"
-    "--light-shift 0|--light-shift 0"
-    "--light-shift 1|--light-shift 1"
+    "defaults (sweep, 5 bins per face side)|"
+    "--sweep-bins 3|--sweep-bins 3"
+    "--sweep-bins 4|--sweep-bins 4"
+    "--sweep-bins 6|--sweep-bins 6"
+    "sweep, --dampening off|--dampening off"
+    "sweep, --light-shift 0|--light-shift 0"
+    "sweep, --occlusion off|--occlusion off"
+    "--transport propagation (the previous default)|--transport propagation"
+    "propagation, --occlusion-model squared-cosine|--transport propagation --occlusion-model squared-cosine"
+    "propagation, --iterations 64|--transport propagation --iterations 64"
+    "propagation, --iterations 256|--transport propagation --iterations 256"
+    "propagation, --grid 64 (64 iterations)|--transport propagation --grid 64"
+    "propagation, --propagation five|--transport propagation --propagation five"
+    "propagation, --occlusion off|--transport propagation --occlusion off"
+    "propagation, --light-shift 0|--transport propagation --light-shift 0"
     "--preset paper|--preset paper"
 )
 echo "## Scenes against their references"
