@@ -126,9 +126,13 @@ pub(crate) struct TechniqueArgs {
     /// through the whole volume, k = --sweep-bins). Default: the preset's.
     #[arg(long, value_enum)]
     transport: Option<TransportArg>,
-    /// Bins per cube-face side of --transport sweep (1 to 6). Default: the preset's.
+    /// Bins per cube-face side of --transport sweep (2, 4 or 6). Default: the preset's.
     #[arg(long)]
     sweep_bins: Option<u32>,
+    /// Cells in front of each surface, along its normal, at which the volume is read (0 to 2).
+    /// Default: the preset's.
+    #[arg(long, allow_hyphen_values = true)]
+    lookup_offset: Option<f32>,
     /// Geometry volume (fuzzy occlusion from the RSM and G-buffer surfels): on or off.
     /// Default: the preset's.
     #[arg(long, value_enum)]
@@ -184,6 +188,7 @@ impl TechniqueArgs {
                 Some(TransportArg::Sweep) => lpv::Transport::Sweep,
             },
             sweep_bins: self.sweep_bins.unwrap_or(base.sweep_bins),
+            lookup_offset_cells: self.lookup_offset.unwrap_or(base.lookup_offset_cells),
             multiple_bounces: on(self.multiple_bounces, base.multiple_bounces),
             light_shift_cells: self.light_shift.unwrap_or(base.light_shift_cells),
             ..base
@@ -232,6 +237,7 @@ fn settings_json(s: &lpv::Settings) -> serde_json::Value {
             lpv::Transport::Sweep => "sweep",
         },
         "sweep_bins": s.sweep_bins,
+        "lookup_offset_cells": s.lookup_offset_cells,
         "multiple_bounces": s.multiple_bounces,
         "normal_shift_cells": s.normal_shift_cells,
         "light_shift_cells": s.light_shift_cells,

@@ -37,7 +37,8 @@ pub(crate) struct Apply {
 impl Apply {
     /// `dampening`: the pipeline applies the directional-derivative dampening, reading the
     /// luminance volume.
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, dampening: bool) -> Self {
+    /// `lookup_offset`: cells in front of the surface at which the volume is read.
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, dampening: bool, lookup_offset: f32) -> Self {
         let module = util::shader(device, "lpv.apply", include_str!("apply.wgsl"));
         let d3 = wgpu::TextureViewDimension::D3;
         let filterable = wgpu::TextureSampleType::Float { filterable: true };
@@ -57,7 +58,7 @@ impl Apply {
                 util::texture(9, filterable, d3),
             ],
         );
-        let constants = [("DAMPENING", dampening as u32 as f64)];
+        let constants = [("DAMPENING", dampening as u32 as f64), ("LOOKUP_OFFSET", lookup_offset as f64)];
         let pipeline = util::compute_pipeline_with(device, "lpv.apply", &module, "apply", &layout, &constants);
         let params = util::uniform_buffer(device, "lpv.apply.params", std::mem::size_of::<ApplyUniforms>() as u64);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {

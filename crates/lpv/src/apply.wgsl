@@ -3,6 +3,9 @@
 
 // The directional-derivative dampening (reference::dampening_factor).
 override DAMPENING: bool = true;
+// Where the volume is read: this many cells in front of the surface, along its normal
+// (Settings::lookup_offset_cells; reference::lookup_point).
+override LOOKUP_OFFSET: f32 = 0.0;
 
 struct ApplyParams {
     grid: Grid,
@@ -62,6 +65,7 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
         let uvw = volume_uvw(p);
         if all(uvw >= vec3<f32>(0.0)) && all(uvw <= vec3<f32>(1.0)) {
             let n = normalize(textureLoad(normal, id.xy, 0).xyz);
+            let p = p + LOOKUP_OFFSET * params.grid.cell_size * n;
             let here = irradiance_at(p, n);
             var e = here.e;
             if DAMPENING && here.lum > 0.0 && any(e > vec3<f32>(0.0)) {

@@ -270,9 +270,12 @@ pub fn geometry_resolve(c: &CostInputs) -> PassCost {
     // The face buffers cover (n + 1)^3 cells, all written; the faces of the volume, 3 n^2 (n + 1),
     // computed (the others are set to fully transmissive).
     let n = c.settings.grid_resolution as u64;
-    let written = geometry_cells * (15 * e.transmittance + 3 * e.face_albedo);
+    // With the sweep, the k^2 bins' transmittance per face too (their directions from a
+    // uniform, no normalisation).
+    let bins = if c.settings.transport == crate::Transport::Sweep { (c.settings.sweep_bins as u64).pow(2) } else { 0 };
+    let written = geometry_cells * ((15 + 3 * bins) * e.transmittance + 3 * e.face_albedo);
     let per_direction = NORMALIZE3 + 3 * 2 + 15 + sources * (4 * 11 + 3 + DOT3 + 1 + 1) + 1;
-    let flops = 3 * n * n * (n + 1) * (5 * per_direction + 12 + 3);
+    let flops = 3 * n * n * (n + 1) * ((5 + bins) * per_direction + 12 + 3);
     PassCost { label: "lpv.geometry_resolve", bytes_read: read, bytes_written: written, flops }
 }
 
@@ -349,7 +352,7 @@ pub fn propagate(c: &CostInputs) -> PassCost {
 }
 
 /// `lpv.propagate` with [`crate::Transport::Sweep`] (sweep.wgsl): the sum starts as a copy of
-/// the injected volume (a copy, outside the pass, not counted); every cell is visited once per
+/// the injected volume (written by each cell's first visit); every cell is visited once per
 /// face of the cube map (six times) with the face's `k^2` bins: it reads its injected SH (3 vectors) and
 /// adds to its f32 sum (read and written), and per bin reads the previous slice's state of the
 /// bin (16 bytes; the bilinear's four reads are neighbours, counted once) and the face's
@@ -418,7 +421,8 @@ mod tests {
 
     #[test]
     fn propagate_grows_linearly_with_iterations() {
-        let at = |iterations| propagate(&inputs(Settings { iterations, ..Settings::default() }));
+        let propagation = Settings { transport: crate::Transport::Propagation, ..Settings::default() };
+        let at = |iterations| propagate(&inputs(Settings { iterations, ..propagation.clone() }));
         let (c8, c16, c24) = (at(8), at(16), at(24));
         assert_eq!(c16.bytes() - c8.bytes(), c24.bytes() - c16.bytes(), "{c8:?} {c16:?} {c24:?}");
         assert_eq!(c16.flops - c8.flops, c24.flops - c16.flops, "{c8:?} {c16:?} {c24:?}");
@@ -428,6 +432,18 @@ mod tests {
         let paper = |iterations| propagate(&inputs(Settings { iterations, ..Settings::preset(crate::Preset::Paper) }));
         let n3 = 32u64.pow(3);
         assert_eq!(paper(3).bytes() - paper(2).bytes(), n3 * 3 * 3 * 8);
+    }
+
+    #[test]
+    fn the_sweep_costs_the_same_at_any_iteration_count_and_grows_with_its_bins() {
+        let sweep = |k, iterations| propagate(&inputs(Settings { sweep_bins: k, iterations, ..Settings::default() }));
+        assert_eq!(sweep(5, 8), sweep(5, 64));
+        let (k2, k4) = (sweep(2, 32), sweep(4, 32));
+        // Per cell and bin update (six faces of k^2 bins): the state read and written, 16 B each,
+        // and the transmittance (f32).
+        let n3 = 32u64.pow(3);
+        assert_eq!(k4.bytes() - k2.bytes(), 6 * n3 * (16 - 4) * (16 + 16 + 4));
+        assert!(k4.flops > 3 * k2.flops);
     }
 
     #[test]
@@ -457,7 +473,8 @@ mod tests {
         let labels: Vec<&str> = all.iter().map(|c| c.label).collect();
         assert_eq!(labels, crate::Lpv::PASSES);
         // No iterations: only the resolve is left (the sum and four textures with the dampening).
-        let none = propagate(&inputs(Settings { iterations: 0, ..Settings::default() }));
+        let propagation = Settings { transport: crate::Transport::Propagation, ..Settings::default() };
+        let none = propagate(&inputs(Settings { iterations: 0, ..propagation }));
         let n3 = 32u64.pow(3);
         assert_eq!(none.bytes_read, 3 * n3 * 16);
         assert_eq!(none.bytes_written, 3 * n3 * 16 + 4 * n3 * 8);

@@ -123,14 +123,23 @@ pub struct Settings {
     /// workgroup tiles on GPUs, the plain gather on CPU adapters (lavapipe), where it measured
     /// twice as fast.
     pub propagation_kernel: PropagationKernel,
+    /// Where `lpv.apply` reads the volume: this many cells in front of the surface along its
+    /// normal (0 to 2). With occlusion the cells whose centres lie behind a surface hold the
+    /// light its own blocking stopped, and a lookup at the surface blends them in by where the
+    /// surface lies in its cell; half a cell in front (default, the same distance as the VPLs'
+    /// normal shift) reads the light on the surface's side (measured in docs/results.md,
+    /// "Reach": 0 loses a quarter of the bounce light, 1 reads the lit surfaces' own VPLs).
+    /// The paper's 0 in [`Preset::Paper`].
+    pub lookup_offset_cells: f32,
     /// How light moves through the volume ([`Transport`]). Default [`Transport::Sweep`]
     /// (docs/results.md, "Reach": the only transport that carries the bounce light across a
     /// room; the paper preset keeps the papers' propagation).
     pub transport: Transport,
-    /// Bins per cube-face side of [`Transport::Sweep`], 1 to 6 (`6 k^2` directions). Higher:
+    /// Bins per cube-face side of [`Transport::Sweep`]: 2, 4 or 6 (`6 k^2` directions). Higher:
     /// finer beams (a single VPL's light reaches cells as `6 k^2` beams; the ray effect shrinks
-    /// with `k`), cost grows with `k^2`. Default 5 (150 directions; measured in
-    /// docs/results.md against 3 and 4, whose coarser beams leak more through a thin wall).
+    /// with `k`), cost grows with `k^2`. Default 4 (96 directions): even, so that no bin runs
+    /// exactly along an axis, where its beams would never spread (the bilinear carry of a
+    /// zero shift is the identity); measured in docs/results.md, "Reach", against 2 to 6.
     pub sweep_bins: u32,
 }
 
@@ -189,6 +198,7 @@ impl Settings {
             propagation_kernel: PropagationKernel::Auto,
             transport: Transport::Propagation,
             sweep_bins: 4,
+            lookup_offset_cells: 0.0,
         };
         match preset {
             Preset::Paper => paper,
@@ -197,7 +207,8 @@ impl Settings {
                 geometry_volume: true,
                 dampening: true,
                 transport: Transport::Sweep,
-                sweep_bins: 5,
+                sweep_bins: 4,
+                lookup_offset_cells: 0.5,
                 ..paper
             },
         }
@@ -218,7 +229,7 @@ impl Settings {
         if self.multiple_bounces && !self.geometry_volume {
             return Err(LpvError::BouncesNeedGeometry);
         }
-        if !(1..=reference::sweep::MAX_BINS_PER_SIDE).contains(&self.sweep_bins) {
+        if !(2..=reference::sweep::MAX_BINS_PER_SIDE).contains(&self.sweep_bins) || !self.sweep_bins.is_multiple_of(2) {
             return Err(LpvError::SweepBins(self.sweep_bins));
         }
         if self.multiple_bounces && self.transport == Transport::Sweep {
@@ -230,6 +241,9 @@ impl Settings {
         let inj = self.injection_resolution;
         if !(1..=4096).contains(&inj) || !inj.is_power_of_two() {
             return Err(LpvError::InjectionResolution(inj));
+        }
+        if !(0.0..=2.0).contains(&self.lookup_offset_cells) {
+            return Err(LpvError::LookupOffset(self.lookup_offset_cells));
         }
         for (what, value) in [("normal shift", self.normal_shift_cells), ("light shift", self.light_shift_cells)] {
             if !value.is_finite() {
@@ -308,7 +322,9 @@ pub enum LpvError {
     Shift { what: &'static str, value: f32 },
     #[error("multiple bounces need the geometry volume (it is what reflects the light)")]
     BouncesNeedGeometry,
-    #[error("sweep bins {0} per cube-face side is out of range (1 to 6)")]
+    #[error("lookup offset {0} cells is out of range (0 to 2)")]
+    LookupOffset(f32),
+    #[error("sweep bins {0} per cube-face side is out of range (2, 4 or 6: an odd count has a bin along each axis, whose beams never spread)")]
     SweepBins(u32),
     #[error("multiple bounces need the propagation transport (the sweep carries one bounce)")]
     SweepBounces,
@@ -487,11 +503,12 @@ impl Lpv {
                 &accum,
                 &volume_views,
                 &bin_transmittance,
+                &transmittance,
             )),
         };
         let sweep_bins = if settings.transport == Transport::Sweep { settings.sweep_bins } else { 0 };
         let geometry = geometry::Geometry::new(device, n, settings.occlusion_model, sweep_bins);
-        let apply = apply::Apply::new(device, width, height, settings.dampening);
+        let apply = apply::Apply::new(device, width, height, settings.dampening, settings.lookup_offset_cells);
         Ok(Self {
             settings: settings.clone(),
             downsample,
@@ -774,9 +791,6 @@ impl Lpv {
     /// the last [`Lpv::encode_geometry`] when the geometry volume is on.
     pub fn encode_propagation(&self, encoder: &mut wgpu::CommandEncoder, timer: Option<&mut timing::GpuTimer>) {
         let label = Self::PASSES[4];
-        if let TransportPass::Sweep(s) = &self.transport {
-            s.encode_start(encoder);
-        }
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(label),
             timestamp_writes: timer.and_then(|t| t.compute(label)),

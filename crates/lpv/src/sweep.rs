@@ -77,15 +77,14 @@ pub(crate) struct Sweep {
     steps: wgpu::Buffer,
     step_stride: u64,
     state: [wgpu::Buffer; 2],
-    injected: wgpu::Buffer,
-    accum: wgpu::Buffer,
     resolution: u32,
 }
 
 impl Sweep {
     /// `injected` (f32 SH, `[channel][cell]`) is what the sweep carries; `accum` receives the
     /// sum; `volume` are the resolved textures (R, G, B, luminance); `transmittance` is the
-    /// bins' ([`transmittance_bytes`]), read when `occlusion`.
+    /// bins' ([`transmittance_bytes`]) and `faces` the propagation faces' (slot 0 is read for
+    /// the faces a beam crosses sideways), both read when `occlusion`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         device: &wgpu::Device,
@@ -97,6 +96,7 @@ impl Sweep {
         accum: &wgpu::Buffer,
         volume: &[wgpu::TextureView; 4],
         transmittance: &wgpu::Buffer,
+        faces: &wgpu::Buffer,
     ) -> Self {
         let module = util::shader(device, "lpv.sweep", include_str!("sweep.wgsl"));
         let d3 = wgpu::TextureViewDimension::D3;
@@ -125,6 +125,7 @@ impl Sweep {
                 util::storage_texture(8, crate::VOLUME_FORMAT, d3),
                 util::storage_texture(9, crate::VOLUME_FORMAT, d3),
                 util::storage_texture(10, crate::VOLUME_FORMAT, d3),
+                util::storage(11, true),
             ],
         );
         let constants =
@@ -191,32 +192,17 @@ impl Sweep {
                     (8, wgpu::BindingResource::TextureView(&volume[1])),
                     (9, wgpu::BindingResource::TextureView(&volume[2])),
                     (10, wgpu::BindingResource::TextureView(&volume[3])),
+                    (11, faces.as_entire_binding()),
                 ],
             )
         };
         let groups = [group("lpv.sweep.x_to_y", &state[0], &state[1]), group("lpv.sweep.y_to_x", &state[1], &state[0])];
-        Self {
-            slice,
-            resolve,
-            groups,
-            params,
-            steps,
-            step_stride,
-            state,
-            injected: injected.clone(),
-            accum: accum.clone(),
-            resolution,
-        }
+        Self { slice, resolve, groups, params, steps, step_stride, state, resolution }
     }
 
     /// This frame's placement (the bin table was written at creation).
     pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform) {
         queue.write_buffer(&self.params, std::mem::offset_of!(SweepUniforms, grid) as u64, bytemuck::bytes_of(&grid));
-    }
-
-    /// The sum starts as the injected volume (recorded before the pass).
-    pub fn encode_start(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.copy_buffer_to_buffer(&self.injected, 0, &self.accum, 0, self.injected.size());
     }
 
     /// The `3 n` slices, then the resolve into the textures.

@@ -7,7 +7,7 @@
 // thread per cell (i, j) of the slice does the plus face's bins at slice t and the minus face's
 // at slice n - 1 - t. Every bin's radiance of the previous slice is read back at the bin's
 // shift by bilinear interpolation (the ping-pong state, [sign][bin][n^2] rgb), what arrives is
-// added to the cell's SH (accum, which starts as the injected volume), and what leaves, the
+// added to the cell's SH (accum, whose first write is the injected volume plus it), and what leaves, the
 // arriving radiance times the downstream face's transmittance plus the cell's own emission, is
 // written for the next slice.
 
@@ -49,6 +49,9 @@ struct SweepStep {
 @group(0) @binding(5) var<storage, read_write> next: array<vec4<f32>>;
 // [face cell][axis][K^2] (reference::sweep::BinTransmittance).
 @group(0) @binding(6) var<storage, read> transmittance: array<f32>;
+// [face cell][axis][5], lpv.geometry_resolve's face transmittance: slot 0, straight through,
+// for the faces a slanted beam crosses sideways.
+@group(0) @binding(11) var<storage, read> faces: array<f32>;
 @group(0) @binding(7) var out_r: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(8) var out_g: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(9) var out_b: texture_storage_3d<rgba16float, write>;
@@ -60,6 +63,15 @@ fn cell_at(axis: u32, s: u32, i: u32, j: u32) -> vec3<i32> {
     c[(axis + 1u) % 3u] = i32(i);
     c[(axis + 2u) % 3u] = i32(j);
     return c;
+}
+
+// The straight-through transmittance of the face on the minus side of cell c along axis.
+fn straight(c: vec3<i32>, axis: u32) -> f32 {
+    return faces[face_index(params.grid, c) * 15u + axis * 5u];
+}
+
+fn unit_i(axis: u32) -> vec3<i32> {
+    return vec3<i32>(vec3<u32>(axis) == vec3<u32>(0u, 1u, 2u));
 }
 
 // The state of bin b (index within its face and sign) at (x, y) of the previous slice, zero
@@ -95,6 +107,16 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             owner[axis] += 1;
         }
         let slots = (face_index(params.grid, owner) * 3u + axis) * kk;
+        // The faces of this cell's minus and plus sides along e1 and e2: what the bilinear
+        // read takes from another column or row crossed one of them.
+        var side1 = vec2<f32>(1.0);
+        var side2 = vec2<f32>(1.0);
+        if OCCLUSION {
+            let a1 = (axis + 1u) % 3u;
+            let a2 = (axis + 2u) % 3u;
+            side1 = vec2<f32>(straight(cell, a1), straight(cell + unit_i(a1), a1));
+            side2 = vec2<f32>(straight(cell, a2), straight(cell + unit_i(a2), a2));
+        }
         var acc_r = vec4<f32>(0.0);
         var acc_g = vec4<f32>(0.0);
         var acc_b = vec4<f32>(0.0);
@@ -109,8 +131,14 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
                 let f = p - p0;
                 let x0 = i32(p0.x);
                 let y0 = i32(p0.y);
-                arriving = (1.0 - f.y) * ((1.0 - f.x) * state_at(base, x0, y0) + f.x * state_at(base, x0 + 1, y0))
-                    + f.y * ((1.0 - f.x) * state_at(base, x0, y0 + 1) + f.x * state_at(base, x0 + 1, y0 + 1));
+                // Column x0 is the cell's own (shift <= 0) or the one on its minus side, x0 + 1
+                // the one on its plus side or its own; the same for rows.
+                let own_x = x0 == i32(id.x);
+                let own_y = y0 == i32(id.y);
+                let tx = vec2<f32>(select(side1.x, 1.0, own_x), select(1.0, side1.y, own_x));
+                let ty = vec2<f32>(select(side2.x, 1.0, own_y), select(1.0, side2.y, own_y));
+                arriving = (1.0 - f.y) * ty.x * ((1.0 - f.x) * tx.x * state_at(base, x0, y0) + f.x * tx.y * state_at(base, x0 + 1, y0))
+                    + f.y * ty.y * ((1.0 - f.x) * tx.x * state_at(base, x0, y0 + 1) + f.x * tx.y * state_at(base, x0 + 1, y0 + 1));
             }
             acc_r += bin.basis * arriving.r;
             acc_g += bin.basis * arriving.g;
@@ -122,9 +150,20 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             let emitted = vec3<f32>(dot(inj_r, bin.basis), dot(inj_g, bin.basis), dot(inj_b, bin.basis)) * bin.inv_projected;
             next[base + id.x + n * id.y] = vec4<f32>(leaving * arriving + emitted, 0.0);
         }
-        accum[o] += acc_r;
-        accum[o + count] += acc_g;
-        accum[o + 2u * count] += acc_b;
+        // The sum starts as the injected volume: the first visit of a cell (along x, by the
+        // side whose slice reaches it first; in the middle slice of an odd n the plus side,
+        // which runs first) writes injected + what arrived, every later visit adds.
+        let later = n - 1u - slice_step.t;
+        let first = axis == 0u && (slice_step.t < later || (slice_step.t == later && side == 0u));
+        if first {
+            accum[o] = inj_r + acc_r;
+            accum[o + count] = inj_g + acc_g;
+            accum[o + 2u * count] = inj_b + acc_b;
+        } else {
+            accum[o] += acc_r;
+            accum[o + count] += acc_g;
+            accum[o + 2u * count] += acc_b;
+        }
     }
 }
 

@@ -479,17 +479,18 @@ fn resolved_volume_is_the_same_at_1_cm_and_10_m_cells() {
 
 #[test]
 fn application_matches_cpu() {
-    application_matches_cpu_with(false, 11);
+    application_matches_cpu_with(false, 11, 0.0);
+    application_matches_cpu_with(false, 13, 0.5);
 }
 
 /// The dampening's factor is a ratio of three lookups, each off by up to the hardware's
 /// trilinear weight rounding; where it is below one the tolerance adds 5 % of the radiance.
 #[test]
 fn damped_application_matches_cpu() {
-    application_matches_cpu_with(true, 12);
+    application_matches_cpu_with(true, 12, 0.5);
 }
 
-fn application_matches_cpu_with(dampening: bool, seed: u64) {
+fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32) {
     let ctx = gpu();
     let mut rng = Rand::seed_from_u64(seed);
     let n = 8;
@@ -540,6 +541,7 @@ fn application_matches_cpu_with(dampening: bool, seed: u64) {
         iterations: 0,
         injection_resolution: 4,
         dampening,
+        lookup_offset_cells: lookup_offset,
         ..Settings::preset(Preset::Paper)
     };
     let lpv = Lpv::new(&ctx.device, &settings, 4, w, h).expect("valid settings");
@@ -573,10 +575,12 @@ fn application_matches_cpu_with(dampening: bool, seed: u64) {
                 1.0,
             );
             let wp = inv64 * ndc;
-            let p = wp.truncate() / wp.w;
             let nrm = DVec3::new(normal[4 * i] as f64, normal[4 * i + 1] as f64, normal[4 * i + 2] as f64).normalize();
+            let surface = wp.truncate() / wp.w;
+            let p = reference::lookup_point(surface, nrm, grid.cell_size as f64, lookup_offset as f64);
             let alb = DVec3::new(albedo[4 * i] as f64, albedo[4 * i + 1] as f64, albedo[4 * i + 2] as f64);
-            let want = reference::indirect_radiance_with(&vol, &grid, p, nrm, alb, dampening);
+            let want =
+                reference::indirect_radiance_with(&vol, &grid, surface, nrm, alb, dampening, lookup_offset as f64);
             let factor = if dampening { reference::dampening_factor(&vol, &grid, p, nrm) } else { 1.0 };
             // Spread of the unclamped radiance at the eight cells the lookup blends.
             let t = grid.grid_from_world(p) - DVec3::splat(0.5);
@@ -623,6 +627,11 @@ fn settings_out_of_range_are_errors() {
         Settings { injection_resolution: 96, ..Default::default() },
         Settings { normal_shift_cells: f32::NAN, ..Default::default() },
         Settings { light_shift_cells: f32::INFINITY, ..Default::default() },
+        Settings { sweep_bins: 3, ..Default::default() },
+        Settings { sweep_bins: 8, ..Default::default() },
+        Settings { lookup_offset_cells: -0.5, ..Default::default() },
+        Settings { lookup_offset_cells: f32::NAN, ..Default::default() },
+        Settings { multiple_bounces: true, ..Default::default() },
     ];
     for s in bad {
         assert!(Lpv::new(&ctx.device, &s, 256, 64, 64).is_err(), "{s:?} was accepted");
@@ -768,7 +777,7 @@ fn geometry_scene(
         // The albedo volume is filled for multiple bounces only.
         multiple_bounces: sweep_bins.is_none(),
         transport: if sweep_bins.is_some() { lpv::Transport::Sweep } else { lpv::Transport::Propagation },
-        sweep_bins: sweep_bins.unwrap_or(1),
+        sweep_bins: sweep_bins.unwrap_or(2),
         geometry_camera_downsample: downsample,
         occlusion_model: model,
         ..Settings::preset(Preset::Paper)
@@ -995,7 +1004,7 @@ fn occluded_propagation_matches_cpu_with(bounces: bool) {
 /// `reference::sweep::bin_transmittance` of the geometry volume as read back.
 #[test]
 fn sweep_bin_transmittance_matches_cpu() {
-    for (model, k) in [(lpv::OcclusionModel::AbsCosine, 5), (lpv::OcclusionModel::SquaredCosine, 2)] {
+    for (model, k) in [(lpv::OcclusionModel::AbsCosine, 6), (lpv::OcclusionModel::SquaredCosine, 2)] {
         let scene = geometry_scene(41, (64, 48), 1, model, Some(k));
         let got = scene.run();
         let unit = scene.bindings.geometry_volume_unit().expect("geometry volume on");
@@ -1026,7 +1035,7 @@ fn sweep_bin_transmittance_matches_cpu() {
 /// transmittance. Tolerance: f32 sums of a few hundred terms, 1e-5 of the largest coefficient.
 #[test]
 fn sweep_matches_cpu() {
-    for (n, k, occluded, seed) in [(8, 5, false, 51), (7, 2, true, 52), (6, 4, true, 53)] {
+    for (n, k, occluded, seed) in [(8, 6, false, 51), (7, 2, true, 52), (6, 4, true, 53)] {
         let ctx = gpu();
         let mut rng = Rand::seed_from_u64(seed);
         let input = random_volume(&mut rng, n);
@@ -1035,7 +1044,12 @@ fn sweep_matches_cpu() {
             k,
             values: (0..(n as usize + 1).pow(3) * 3 * (k * k) as usize).map(|_| rng.random_range(0.0..1.0)).collect(),
         };
-        let want = reference::sweep::sweep(&input, k, occluded.then_some(&t));
+        let faces = reference::geometry::FaceTransmittance {
+            resolution: n,
+            cells: (0..(n + 1).pow(3)).map(|_| [[(); 5]; 3].map(|f| f.map(|_| rng.random_range(0.0..1.0)))).collect(),
+        };
+        let occlusion = reference::sweep::SweepOcclusion { bins: &t, faces: &faces };
+        let want = reference::sweep::sweep(&input, k, occluded.then_some(occlusion));
         let settings = Settings {
             grid_resolution: n,
             injection_resolution: 4,
@@ -1055,6 +1069,8 @@ fn sweep_matches_cpu() {
         if occluded {
             let flat: Vec<f32> = t.values.iter().map(|&v| v as f32).collect();
             ctx.queue.write_buffer(lpv.bin_transmittance_buffer(), 0, bytemuck::cast_slice(&flat));
+            let flat: Vec<f32> = faces.cells.iter().flat_map(|c| c.iter().flatten().map(|&v| v as f32)).collect();
+            ctx.queue.write_buffer(lpv.transmittance_buffer(), 0, bytemuck::cast_slice(&flat));
         }
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         lpv.encode_propagation(&mut enc, None);
@@ -1074,6 +1090,16 @@ fn sweep_matches_cpu() {
             let open = reference::sweep::sweep(&input, k, None);
             let diff = open.cells.iter().zip(&want.cells).map(|(a, b)| (a[0][0] - b[0][0]).abs()).fold(0.0, f64::max);
             assert!(diff > 0.1, "{label}: the transmittance changed nothing ({diff})");
+            // The sideways faces matter too: with them all open the result differs.
+            let open_faces = reference::geometry::FaceTransmittance {
+                resolution: n,
+                cells: vec![[[1.0; 5]; 3]; (n as usize + 1).pow(3)],
+            };
+            let along = reference::sweep::SweepOcclusion { bins: &t, faces: &open_faces };
+            let only_along = reference::sweep::sweep(&input, k, Some(along));
+            let diff =
+                only_along.cells.iter().zip(&want.cells).map(|(a, b)| (a[0][0] - b[0][0]).abs()).fold(0.0, f64::max);
+            assert!(diff > 0.01, "{label}: the sideways faces changed nothing ({diff})");
         }
     }
 }

@@ -289,9 +289,15 @@ pub fn irradiance(radiance: &[Sh4; 3], n: DVec3) -> DVec3 {
     DVec3::new(e(0), e(1), e(2))
 }
 
+/// Where the volume is read for a surface at `p` with unit normal `n`: `offset_cells` cells in
+/// front of it (`Settings::lookup_offset_cells`). The lookups below take this point.
+pub fn lookup_point(p: DVec3, n: DVec3, cell_size: f64, offset_cells: f64) -> DVec3 {
+    p + n * (offset_cells * cell_size)
+}
+
 /// Indirect radiance (W m^-2 sr^-1) leaving a Lambertian surface at `p` with normal `n`.
 pub fn indirect_radiance(g: &ShGrid, grid: &GridPlacement, p: DVec3, n: DVec3, albedo: DVec3) -> DVec3 {
-    indirect_radiance_with(g, grid, p, n, albedo, false)
+    indirect_radiance_with(g, grid, p, n, albedo, false, 0.0)
 }
 
 /// The directional-derivative dampening of the lookup (N.6.3): light that reaches a surface
@@ -318,7 +324,9 @@ pub fn dampening_factor(g: &ShGrid, grid: &GridPlacement, p: DVec3, n: DVec3) ->
     }
 }
 
-/// [`indirect_radiance`], with or without [`dampening_factor`].
+/// [`indirect_radiance`], with or without [`dampening_factor`], read at the [`lookup_point`]
+/// `lookup_offset_cells` in front of `p` (clamped to the volume's edge; a surface outside the
+/// volume gets nothing).
 pub fn indirect_radiance_with(
     g: &ShGrid,
     grid: &GridPlacement,
@@ -326,8 +334,14 @@ pub fn indirect_radiance_with(
     n: DVec3,
     albedo: DVec3,
     dampening: bool,
+    lookup_offset_cells: f64,
 ) -> DVec3 {
-    let sh = sample_trilinear(g, grid, p);
+    let gc = grid.grid_from_world(p);
+    if gc.min_element() < 0.0 || gc.max_element() > g.resolution as f64 {
+        return DVec3::ZERO;
+    }
+    let p = lookup_point(p, n, grid.cell_size as f64, lookup_offset_cells);
+    let sh = sample_trilinear_clamped(g, grid, p);
     let e = irradiance(&sh, n);
     let factor = if dampening && e.max_element() > 0.0 { dampening_factor(g, grid, p, n) } else { 1.0 };
     albedo * e * factor / PI

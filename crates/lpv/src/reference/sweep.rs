@@ -21,7 +21,7 @@
 //!
 //! Units as in the rest of the reference: the volume holds SH radiance `I / h^2`.
 
-use super::geometry::{face_blocking, GeometryVolume};
+use super::geometry::{face_blocking, FaceTransmittance, GeometryVolume};
 use super::ShGrid;
 use crate::sh::{self, Sh4};
 use glam::{DVec2, DVec3, IVec3};
@@ -193,20 +193,59 @@ fn cell_at(axis: usize, s: i32, i: i32, j: i32) -> IVec3 {
     c
 }
 
-/// Bilinear read of an `n x n` slice (`i` fastest) at `(x, y)`, zero outside.
-fn bilinear(slice: &[[f64; 3]], n: i32, x: f64, y: f64) -> [f64; 3] {
+/// What occludes the sweep: the bins' transmittance of the faces along each bin's own axis,
+/// and the straight-through transmittance of every face (slot 0 of the propagation's
+/// [`FaceTransmittance`]) for the faces a slanted beam crosses sideways.
+#[derive(Clone, Copy, Debug)]
+pub struct SweepOcclusion<'a> {
+    pub bins: &'a BinTransmittance,
+    pub faces: &'a FaceTransmittance,
+}
+
+impl SweepOcclusion<'_> {
+    /// The straight-through transmittance of the face between `c` and `c + d e_axis`
+    /// (`d` = +-1).
+    fn side(&self, c: IVec3, axis: usize, d: i32) -> f64 {
+        let mut owner = c;
+        if d > 0 {
+            owner[axis] += 1;
+        }
+        self.faces.at(owner)[axis][0]
+    }
+}
+
+/// What reaches cell `(i, j)` of a slice from the previous one: the bilinear read at
+/// `(i - u, j - v)` (zero outside the volume), where the part read from another column or row
+/// crossed the face between it and the cell's, times that face's straight-through
+/// transmittance (`side(axis, d)`: the face of the cell on side `d` along `e1` (axis 1) or `e2`
+/// (axis 2); a diagonal corner crosses both).
+fn arriving(
+    slice: &[[f64; 3]],
+    n: i32,
+    (i, j): (i32, i32),
+    shift: DVec2,
+    side: impl Fn(usize, i32) -> f64,
+) -> [f64; 3] {
+    let (x, y) = (i as f64 - shift.x, j as f64 - shift.y);
     let (x0, y0) = (x.floor(), y.floor());
     let (fx, fy) = (x - x0, y - y0);
     let mut out = [0.0; 3];
     for (dy, wy) in [(0, 1.0 - fy), (1, fy)] {
         for (dx, wx) in [(0, 1.0 - fx), (1, fx)] {
-            let (i, j) = (x0 as i32 + dx, y0 as i32 + dy);
+            let (ci, cj) = (x0 as i32 + dx, y0 as i32 + dy);
             let w = wx * wy;
-            if w == 0.0 || i < 0 || j < 0 || i >= n || j >= n {
+            if w == 0.0 || ci < 0 || cj < 0 || ci >= n || cj >= n {
                 continue;
             }
-            for (o, v) in out.iter_mut().zip(slice[(i + n * j) as usize]) {
-                *o += w * v;
+            let mut t = 1.0;
+            if ci != i {
+                t *= side(1, ci - i);
+            }
+            if cj != j {
+                t *= side(2, cj - j);
+            }
+            for (o, v) in out.iter_mut().zip(slice[(ci + n * cj) as usize]) {
+                *o += w * t * v;
             }
         }
     }
@@ -215,11 +254,12 @@ fn bilinear(slice: &[[f64; 3]], n: i32, x: f64, y: f64) -> [f64; 3] {
 
 /// The sweep: the injected volume plus, per cell, `sum_m L_m basis_m` over the light that
 /// reaches it in every bin. Each bin's light starts at its source cells, `L . basis_m /
-/// projected_m`, and is carried from slice to slice; the face it crosses leaving a cell
-/// multiplies what arrived there (the light emitted in a cell crosses its first face
-/// unoccluded, as the first propagation step: its own surface lies on it), and a cell counts
+/// projected_m`, and is carried from slice to slice; the face it crosses leaving a cell along
+/// the bin's axis multiplies what arrived there (the light emitted in a cell crosses its first
+/// face unoccluded, as the first propagation step: its own surface lies on it), and the faces
+/// it crosses sideways into the next slice's cell multiply what moved across. A cell counts
 /// what arrives, not what it emits.
-pub fn sweep(injected: &ShGrid, k: u32, transmittance: Option<&BinTransmittance>) -> ShGrid {
+pub fn sweep(injected: &ShGrid, k: u32, occlusion: Option<SweepOcclusion>) -> ShGrid {
     let n = injected.resolution as i32;
     let mut out = injected.clone();
     for bin in sweep_bins(k) {
@@ -230,13 +270,10 @@ pub fn sweep(injected: &ShGrid, k: u32, transmittance: Option<&BinTransmittance>
             for j in 0..n {
                 for i in 0..n {
                     let c = cell_at(bin.axis, s, i, j);
-                    let arriving = if t == 0 {
-                        [0.0; 3]
-                    } else {
-                        bilinear(&previous, n, i as f64 - bin.shift.x, j as f64 - bin.shift.y)
-                    };
+                    let side = |along: usize, d: i32| occlusion.map_or(1.0, |o| o.side(c, (bin.axis + along) % 3, d));
+                    let arriving = if t == 0 { [0.0; 3] } else { arriving(&previous, n, (i, j), bin.shift, side) };
                     let idx = out.index(c).expect("inside");
-                    let leaving = transmittance.map_or(1.0, |tr| tr.leaving(c, &bin));
+                    let leaving = occlusion.map_or(1.0, |o| o.bins.leaving(c, &bin));
                     for ch in 0..3 {
                         sh::sh_add_scaled(&mut out.cells[idx][ch], &bin.basis, arriving[ch]);
                         let emitted = sh::sh_dot(&injected.cells[idx][ch], &bin.basis) / bin.projected;
