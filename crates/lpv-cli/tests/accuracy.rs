@@ -15,8 +15,9 @@ fn shared_scene() -> PathBuf {
 }
 
 /// The indirect relative MAE recorded in docs/results.md ("Reach") for the defaults (32^3, the
-/// sweep transport with 5 bins per face side, geometry volume, dampening, injection shift).
-const RECORDED_INDIRECT_REL_MAE: f64 = 0.47;
+/// sweep transport with 4 bins per face side, geometry volume, dampening, injection shift, the
+/// lookup half a cell out).
+const RECORDED_INDIRECT_REL_MAE: f64 = 0.49;
 
 #[test]
 fn cornell_sun_matches_the_path_tracer() {
@@ -104,7 +105,7 @@ fn guard_builtin(m: &serde_json::Value, recorded_indirect_mae: f64) {
 #[test]
 fn builtin_cornell_against_its_reference() {
     let m = render_and_compare("cornell", &["cornell"], &builtin_reference("cornell"));
-    guard_builtin(&m, 0.51);
+    guard_builtin(&m, 0.44);
     let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
     assert!((0.5..=2.0).contains(&e), "indirect energy ratio {e}");
     // The bounce light reaches across the box (issue 10): each of the middle three fifths of
@@ -121,7 +122,7 @@ fn builtin_atrium_against_its_reference() {
     // The shaded gallery: without occlusion LPV's leaks through the gallery roof, thinner than a
     // cell, dominate (7.49 with --preset paper); the geometry volume stops them (docs/results.md).
     let m = render_and_compare("atrium", &["atrium", "--camera", "1"], &builtin_reference("atrium"));
-    guard_builtin(&m, 0.39);
+    guard_builtin(&m, 0.38);
     let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
     assert!((0.67..=1.5).contains(&e), "indirect energy ratio {e}");
 }
