@@ -102,10 +102,12 @@ impl GeometryBinding {
 pub(crate) struct Geometry {
     inject: wgpu::ComputePipeline,
     resolve: wgpu::ComputePipeline,
+    /// With the sweep transport: the bins' transmittance, a second dispatch of the resolve.
+    resolve_bins: Option<wgpu::ComputePipeline>,
     inject_layout: wgpu::BindGroupLayout,
     resolve_layout: wgpu::BindGroupLayout,
     resolution: u32,
-    /// The sweep bins' directions (reference::sweep), `[axis][36]` vec4.
+    /// The sweep bins' band 0 and 2 bases and face scales (`crate::sweep::bin_bases`).
     bin_directions: wgpu::Buffer,
 }
 
@@ -154,12 +156,22 @@ impl Geometry {
         let bin_directions = {
             use wgpu::util::DeviceExt;
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("lpv.geometry_resolve.bin_directions"),
-                contents: bytemuck::cast_slice(&crate::sweep::bin_directions(sweep_bins.max(1))),
+                label: Some("lpv.geometry_resolve.bin_bases"),
+                contents: bytemuck::cast_slice(&crate::sweep::bin_bases(sweep_bins.max(1))),
                 usage: wgpu::BufferUsages::UNIFORM,
             })
         };
-        Self { inject, resolve, inject_layout, resolve_layout, resolution, bin_directions }
+        let resolve_bins = (sweep_bins > 0).then(|| {
+            util::compute_pipeline_with(
+                device,
+                "lpv.geometry_resolve.sweep_bins",
+                &module,
+                "resolve_sweep_bins",
+                &resolve_layout,
+                &constants,
+            )
+        });
+        Self { inject, resolve, resolve_bins, inject_layout, resolve_layout, resolution, bin_directions }
     }
 
     /// i32 of the blocking of `sources` depth buffers, where the albedo volume starts.
@@ -299,6 +311,10 @@ impl Geometry {
         // Cells 0 to n: the last layer holds the faces on the volume's plus boundary.
         let g = util::workgroups(self.resolution + 1, 4);
         pass.dispatch_workgroups(g, g, g);
+        if let Some(bins) = &self.resolve_bins {
+            pass.set_pipeline(bins);
+            pass.dispatch_workgroups(g, g, g);
+        }
     }
 }
 

@@ -74,8 +74,9 @@ struct GeometryResolveParams {
 @group(0) @binding(6) var<storage, read_write> transmittance: array<f32>;
 // [cell][axis]: albedo (rgb) of the surfaces on the face on the cell's minus side along axis.
 @group(0) @binding(10) var<storage, read_write> face_albedo: array<vec4<f32>>;
-// The plus-face bin directions per axis, [axis][36] (reference::sweep::MAX_BINS_PER_SIDE^2).
-@group(0) @binding(11) var<uniform> bin_directions: array<vec4<f32>, 108>;
+// Per plus-face bin, [axis][36] (reference::sweep::MAX_BINS_PER_SIDE^2): the band 0 and 2 basis
+// of its direction w (sh6_basis, .b.zw unused) with 1 / (4 |w.a|) in .b.z, computed on the CPU.
+@group(0) @binding(11) var<uniform> bin_bases: array<Sh6, 108>;
 @group(0) @binding(12) var<storage, read_write> bin_transmittance: array<f32>;
 
 // Rounded to the nearest unit; the conversion saturates, though the range leaves room for the
@@ -258,18 +259,33 @@ fn albedo_at(cell: u32) -> vec4<f32> {
 fn resolve_bins(id: vec3<u32>, axis: u32, corners: vec4<u32>) {
     let res = resolve_params.grid.resolution + 1u;
     let per_source = res * res * res;
-    let a = unit(axis);
-    var blocked: array<f32, 36>;
-    for (var s = 0u; s < resolve_params.source_count; s++) {
-        let c = corner_sum(s * per_source, corners);
-        for (var b = 0u; b < BINS; b++) {
-            let w = bin_directions[axis * 36u + b].xyz;
-            blocked[b] = max(blocked[b], 0.25 * projected_area(c, sh6_basis(w)) / abs(dot(w, a)));
-        }
+    // The first two sources (one RSM and the G-buffer: the common case) are summed once, any
+    // further ones again per bin (so that no private array of per-bin maxima is needed).
+    let c0 = corner_sum(0u, corners);
+    var c1 = c0;
+    if resolve_params.source_count > 1u {
+        c1 = corner_sum(per_source, corners);
     }
     let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS;
+    // Most faces have no surfel in their four cells (band 0 of a sum is sqrt(pi) times its
+    // area, never negative): fully transmissive in every direction, no evaluation.
+    var occupied = c0.a.x > 0.0 || c1.a.x > 0.0;
+    for (var s = 2u; s < resolve_params.source_count; s++) {
+        occupied = occupied || corner_sum(s * per_source, corners).a.x > 0.0;
+    }
+    if !occupied {
+        for (var b = 0u; b < BINS; b++) {
+            bin_transmittance[out + b] = 1.0;
+        }
+        return;
+    }
     for (var b = 0u; b < BINS; b++) {
-        bin_transmittance[out + b] = 1.0 - clamp(blocked[b], 0.0, 1.0);
+        let basis = bin_bases[axis * 36u + b];
+        var blocked = max(projected_area(c0, basis), projected_area(c1, basis));
+        for (var s = 2u; s < resolve_params.source_count; s++) {
+            blocked = max(blocked, projected_area(corner_sum(s * per_source, corners), basis));
+        }
+        bin_transmittance[out + b] = 1.0 - clamp(basis.b.z * blocked, 0.0, 1.0);
     }
 }
 
@@ -311,9 +327,6 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
         let b = vec4<f32>(projected_area(c, basis1), projected_area(c, basis2), projected_area(c, basis3), projected_area(c, basis4));
         slanted = max(slanted, b * scale);
     }
-    if BINS > 0u {
-        resolve_bins(id, axis, corners);
-    }
     let out = face_index(g, vec3<i32>(id)) * 15u + axis * 5u;
     transmittance[out] = 1.0 - clamp(straight, 0.0, 1.0);
     let t = vec4<f32>(1.0) - clamp(slanted, vec4<f32>(0.0), vec4<f32>(1.0));
@@ -348,11 +361,40 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
             for (var k = 0u; k < 5u; k++) {
                 transmittance[out + k] = 1.0;
             }
-            let bins = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS;
-            for (var b = 0u; b < BINS; b++) {
-                bin_transmittance[bins + b] = 1.0;
-            }
             face_albedo[face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis] = vec4<f32>(0.0);
+        }
+    }
+}
+
+// lpv.geometry_resolve, second dispatch with the sweep transport: the bins' transmittance of
+// every face (reference::sweep::bin_transmittance), fully transmissive where a cell holds no
+// face of the volume. Its own entry point, so that the propagation transport's resolve is the
+// same shader as before.
+@compute @workgroup_size(4, 4, 4)
+fn resolve_sweep_bins(@builtin(global_invocation_id) id: vec3<u32>) {
+    let n = resolve_params.grid.resolution;
+    if any(id > vec3<u32>(n)) {
+        return;
+    }
+    let res = n + 1u;
+    let inside = id < vec3<u32>(n);
+    let holds = vec3<bool>(inside.y && inside.z, inside.z && inside.x, inside.x && inside.y);
+    for (var axis = 0u; axis < 3u; axis++) {
+        if holds[axis] {
+            let u1 = vec3<u32>(unit(axis + 1u));
+            let u2 = vec3<u32>(unit(axis + 2u));
+            let corners = vec4<u32>(
+                geometry_index(id, res),
+                geometry_index(id + u1, res),
+                geometry_index(id + u2, res),
+                geometry_index(id + u1 + u2, res),
+            );
+            resolve_bins(id, axis, corners);
+        } else {
+            let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS;
+            for (var b = 0u; b < BINS; b++) {
+                bin_transmittance[out + b] = 1.0;
+            }
         }
     }
 }

@@ -47,13 +47,17 @@ pub(crate) fn bin_table(k: u32) -> [BinUniform; MAX_BINS] {
     out
 }
 
-/// The plus faces' bin directions per axis, `[axis][36]` (xyz, w unused): where
-/// `lpv.geometry_resolve` evaluates the bins' transmittance.
-pub(crate) fn bin_directions(k: u32) -> [[f32; 4]; 3 * (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize] {
+/// Per plus-face bin, `[axis][36]`, where `lpv.geometry_resolve` evaluates the bins'
+/// transmittance: the band 0 and 2 basis of its direction `w` (`sh6_basis`, two vec4, the last
+/// two values unused) with the face scale `1 / (4 |w.a|)` in the seventh value
+/// (`reference::geometry::face_blocking`).
+pub(crate) fn bin_bases(k: u32) -> [[[f32; 4]; 2]; 3 * (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize] {
     let per_axis = (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize;
-    let mut out = [[0.0; 4]; 3 * (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize];
+    let mut out = [[[0.0; 4]; 2]; 3 * (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize];
     for b in reference::sweep_bins(k).iter().filter(|b| b.sign > 0) {
-        out[b.axis * per_axis + (b.p + k * b.q) as usize] = b.direction.as_vec3().extend(0.0).to_array();
+        let y = crate::sh::sh6_basis(b.direction).map(|c| c as f32);
+        let scale = (0.25 / b.direction[b.axis].abs()) as f32;
+        out[b.axis * per_axis + (b.p + k * b.q) as usize] = [[y[0], y[1], y[2], y[3]], [y[4], y[5], scale, 0.0]];
     }
     out
 }
