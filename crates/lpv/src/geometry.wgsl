@@ -20,7 +20,7 @@ const SQRT_3: f32 = 1.7320508075688772;
 override SQUARED_COSINE: bool = false;
 // The sweep transport's bins per face (k^2; 0 without the sweep): the resolve also writes each
 // face's transmittance in the directions of its axis's plus-face bins (reference::sweep::
-// bin_transmittance), [face cell][axis][BINS].
+// bin_transmittance), [face cell][axis][BINS] unorm16, two per u32 (BINS is even).
 override BINS: u32 = 0u;
 
 // The projected area in direction w (basis: its bands 0 and 2) of a sum c of surfel blockings.
@@ -77,7 +77,7 @@ struct GeometryResolveParams {
 // Per plus-face bin, [axis][36] (reference::sweep::MAX_BINS_PER_SIDE^2): the band 0 and 2 basis
 // of its direction w (sh6_basis, .b.zw unused) with 1 / (4 |w.a|) in .b.z, computed on the CPU.
 @group(0) @binding(11) var<uniform> bin_bases: array<Sh6, 108>;
-@group(0) @binding(12) var<storage, read_write> bin_transmittance: array<f32>;
+@group(0) @binding(12) var<storage, read_write> bin_transmittance: array<u32>;
 
 // Rounded to the nearest unit; the conversion saturates, though the range leaves room for the
 // largest sum a cell can collect (docs/technique.md).
@@ -266,7 +266,7 @@ fn resolve_bins(id: vec3<u32>, axis: u32, corners: vec4<u32>) {
     if resolve_params.source_count > 1u {
         c1 = corner_sum(per_source, corners);
     }
-    let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS;
+    let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS / 2u;
     // Most faces have no surfel in their four cells (band 0 of a sum is sqrt(pi) times its
     // area, never negative): fully transmissive in every direction, no evaluation.
     var occupied = c0.a.x > 0.0 || c1.a.x > 0.0;
@@ -274,18 +274,22 @@ fn resolve_bins(id: vec3<u32>, axis: u32, corners: vec4<u32>) {
         occupied = occupied || corner_sum(s * per_source, corners).a.x > 0.0;
     }
     if !occupied {
-        for (var b = 0u; b < BINS; b++) {
-            bin_transmittance[out + b] = 1.0;
+        for (var b = 0u; b < BINS / 2u; b++) {
+            bin_transmittance[out + b] = pack2x16unorm(vec2<f32>(1.0));
         }
         return;
     }
-    for (var b = 0u; b < BINS; b++) {
-        let basis = bin_bases[axis * 36u + b];
-        var blocked = max(projected_area(c0, basis), projected_area(c1, basis));
-        for (var s = 2u; s < resolve_params.source_count; s++) {
-            blocked = max(blocked, projected_area(corner_sum(s * per_source, corners), basis));
+    for (var b = 0u; b < BINS; b += 2u) {
+        var t = vec2<f32>(0.0);
+        for (var j = 0u; j < 2u; j++) {
+            let basis = bin_bases[axis * 36u + b + j];
+            var blocked = max(projected_area(c0, basis), projected_area(c1, basis));
+            for (var s = 2u; s < resolve_params.source_count; s++) {
+                blocked = max(blocked, projected_area(corner_sum(s * per_source, corners), basis));
+            }
+            t[j] = 1.0 - clamp(basis.b.z * blocked, 0.0, 1.0);
         }
-        bin_transmittance[out + b] = 1.0 - clamp(basis.b.z * blocked, 0.0, 1.0);
+        bin_transmittance[out + b / 2u] = pack2x16unorm(t);
     }
 }
 
@@ -391,9 +395,9 @@ fn resolve_sweep_bins(@builtin(global_invocation_id) id: vec3<u32>) {
             );
             resolve_bins(id, axis, corners);
         } else {
-            let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS;
-            for (var b = 0u; b < BINS; b++) {
-                bin_transmittance[out + b] = 1.0;
+            let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS / 2u;
+            for (var b = 0u; b < BINS / 2u; b++) {
+                bin_transmittance[out + b] = pack2x16unorm(vec2<f32>(1.0));
             }
         }
     }

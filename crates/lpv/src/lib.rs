@@ -396,7 +396,7 @@ pub struct Lpv {
     inject: inject::Inject,
     transport: TransportPass,
     geometry: geometry::Geometry,
-    /// `[cell][axis][k^2]` f32 over `(n + 1)^3` cells: the sweep bins' transmittance, written by
+    /// `[cell][axis][k^2]` unorm16 over `(n + 1)^3` cells: the sweep bins' transmittance, written by
     /// `lpv.geometry_resolve` (one texel without the sweep).
     bin_transmittance: wgpu::Buffer,
     /// `[cell][axis][5]` f32 over `(n + 1)^3` cells, written by `lpv.geometry_resolve`, read
@@ -845,7 +845,8 @@ impl Lpv {
     }
 
     /// The sweep bins' transmittance `lpv.geometry_resolve` writes with [`Transport::Sweep`] and
-    /// the geometry volume: `[cell][axis][k^2]` f32 over `(n + 1)^3` cells, the face on the
+    /// the geometry volume: `[cell][axis][k^2]` unorm16, two per u32 (the lower half first), over
+    /// `(n + 1)^3` cells, the face on the
     /// cell's minus side along `axis`, in the plus face's bin directions of
     /// [`reference::sweep::sweep_bins`]. Writable like the transmittance.
     pub fn bin_transmittance_buffer(&self) -> &wgpu::Buffer {

@@ -62,9 +62,10 @@ pub(crate) fn bin_bases(k: u32) -> [[[f32; 4]; 2]; 3 * (MAX_BINS_PER_SIDE * MAX_
     out
 }
 
-/// Bytes of the bins' transmittance, `[face cell][axis][k^2]` f32 over `(n + 1)^3` cells.
+/// Bytes of the bins' transmittance, `[face cell][axis][k^2]` unorm16 (two per u32, `k` even)
+/// over `(n + 1)^3` cells.
 pub(crate) fn transmittance_bytes(n: u32, k: u32) -> u64 {
-    4 * 3 * (k * k) as u64 * (n as u64 + 1).pow(3)
+    2 * 3 * (k * k) as u64 * (n as u64 + 1).pow(3)
 }
 
 /// Bytes of one ping-pong state buffer, `[sign][bin][n^2]` rgb(a) f32.

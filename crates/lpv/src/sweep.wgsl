@@ -47,8 +47,8 @@ struct SweepStep {
 @group(0) @binding(3) var<storage, read_write> accum: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> previous: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> next: array<vec4<f32>>;
-// [face cell][axis][K^2] (reference::sweep::BinTransmittance).
-@group(0) @binding(6) var<storage, read> transmittance: array<f32>;
+// [face cell][axis][K^2] (reference::sweep::BinTransmittance), unorm16, two per u32.
+@group(0) @binding(6) var<storage, read> transmittance: array<u32>;
 // [face cell][axis][5], lpv.geometry_resolve's face transmittance: slot 0, straight through,
 // for the faces a slanted beam crosses sideways.
 @group(0) @binding(11) var<storage, read> faces: array<f32>;
@@ -145,7 +145,8 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             acc_b += bin.basis * arriving.b;
             var leaving = 1.0;
             if OCCLUSION {
-                leaving = transmittance[slots + bin.slot];
+                let i = slots + bin.slot;
+                leaving = unpack2x16unorm(transmittance[i / 2u])[i % 2u];
             }
             let emitted = vec3<f32>(dot(inj_r, bin.basis), dot(inj_g, bin.basis), dot(inj_b, bin.basis)) * bin.inv_projected;
             next[base + id.x + n * id.y] = vec4<f32>(leaving * arriving + emitted, 0.0);

@@ -220,6 +220,11 @@ fn downsample_and_inject(rsm: u32, injection: u32, seed: u64, lights: usize) {
 }
 
 /// `got` is `[channel][cell][4]` f32; tolerance `rel` of the largest coefficient.
+/// unorm16 values, two per u32 (the lower half first, as `pack2x16unorm`), as f64.
+fn unorm16s(bytes: &[u8]) -> Vec<f64> {
+    bytemuck::pod_collect_to_vec::<u8, u16>(bytes).into_iter().map(|v| v as f64 / 65535.0).collect()
+}
+
 fn compare_grid(got: &[f32], want: &ShGrid, rel: f64, what: &str) {
     let cells = want.cells.len();
     assert_eq!(got.len(), 12 * cells);
@@ -1019,11 +1024,12 @@ fn sweep_bin_transmittance_matches_cpu() {
             }
         }
         let want = reference::sweep::bin_transmittance(&read, n, k);
-        let got_t = f32s(&scene.ctx.read_buffer(scene.lpv.bin_transmittance_buffer()).unwrap());
+        let got_t = unorm16s(&scene.ctx.read_buffer(scene.lpv.bin_transmittance_buffer()).unwrap());
         assert_eq!(got_t.len(), want.values.len());
         let mut partial = 0;
+        // unorm16: half a step of rounding, plus the f32 arithmetic.
         for (i, (&g, &w)) in got_t.iter().zip(&want.values).enumerate() {
-            assert!((g as f64 - w).abs() < 1e-5, "{model:?} k {k}: bin transmittance {i}: GPU {g} CPU {w}");
+            assert!((g - w).abs() < 0.5 / 65535.0 + 1e-5, "{model:?} k {k}: bin transmittance {i}: GPU {g} CPU {w}");
             partial += (w > 0.0 && w < 1.0) as usize;
         }
         assert!(partial > cells, "{model:?}: only {partial} partly blocked bin faces: the test checks too little");
@@ -1042,7 +1048,10 @@ fn sweep_matches_cpu() {
         let t = reference::sweep::BinTransmittance {
             resolution: n,
             k,
-            values: (0..(n as usize + 1).pow(3) * 3 * (k * k) as usize).map(|_| rng.random_range(0.0..1.0)).collect(),
+            // On the unorm16 grid the GPU stores them in.
+            values: (0..(n as usize + 1).pow(3) * 3 * (k * k) as usize)
+                .map(|_| (rng.random_range(0.0..1.0f64) * 65535.0).round() / 65535.0)
+                .collect(),
         };
         let faces = reference::geometry::FaceTransmittance {
             resolution: n,
@@ -1067,8 +1076,8 @@ fn sweep_matches_cpu() {
         lpv.prepare(&ctx.queue, &bindings, &frame).unwrap();
         upload_grid(&ctx, &lpv, &input);
         if occluded {
-            let flat: Vec<f32> = t.values.iter().map(|&v| v as f32).collect();
-            ctx.queue.write_buffer(lpv.bin_transmittance_buffer(), 0, bytemuck::cast_slice(&flat));
+            let packed: Vec<u16> = t.values.iter().map(|&v| (v * 65535.0).round() as u16).collect();
+            ctx.queue.write_buffer(lpv.bin_transmittance_buffer(), 0, bytemuck::cast_slice(&packed));
             let flat: Vec<f32> = faces.cells.iter().flat_map(|c| c.iter().flatten().map(|&v| v as f32)).collect();
             ctx.queue.write_buffer(lpv.transmittance_buffer(), 0, bytemuck::cast_slice(&flat));
         }
