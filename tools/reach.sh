@@ -10,12 +10,22 @@
 #     occlusion, dampening and the VPL shifts;
 #  3. cornell_sun at 256x256 and the atrium's shaded gallery (camera 1) at 320x180 against their
 #     references, and the thin-wall leak, for the same variants.
-# Prints Markdown tables. Usage: tools/reach.sh [--no-transport]
+# Prints Markdown tables. With --images, also writes docs/images/reach_*.png: the built-in cornell
+# box's indirect light at 320x180 (one exposure for all, the path tracer's beside them) for the
+# defaults and the propagation transport.
+# Usage: tools/reach.sh [--no-transport] [--images]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . scripts/vulkan-env.sh
 transport=1
-if [ "${1:-}" = "--no-transport" ]; then transport=0; shift; fi
+images=0
+while [ $# -gt 0 ]; do
+    case $1 in
+        --no-transport) transport=0; shift ;;
+        --images) images=1; shift ;;
+        *) echo "usage: tools/reach.sh [--no-transport] [--images]" >&2; exit 2 ;;
+    esac
+done
 sun=../shared/scenes/cornell_sun
 [ -f "$sun/scene.gltf" ] || { echo "error: $sun/scene.gltf not found (shared/ beside the repository)" >&2; exit 1; }
 cargo build --release --quiet -p lpv-cli
@@ -45,8 +55,6 @@ fi
 rows=(
     "defaults (sweep, 4 bins per face side, lookup half a cell out)|"
     "--sweep-bins 2|--sweep-bins 2"
-    "--sweep-bins 3|--sweep-bins 3"
-    "--sweep-bins 5|--sweep-bins 5"
     "--sweep-bins 6|--sweep-bins 6"
     "--lookup-offset 0|--lookup-offset 0"
     "--lookup-offset 1|--lookup-offset 1"
@@ -97,3 +105,19 @@ print(f"| {name} | {fifths} | {e(c)} | {e(s)} | {s['indirect_on_lit']['energy'][
       f"| {leak:.3f} | {t['propagate'] + t['apply']:.1f} |")
 PY
 done
+
+if [ "$images" = 1 ]; then
+    # The indirect light alone, through one exposure: the path tracer's (tools/reference/cornell,
+    # 320x180, the log-average exposure lpv tonemap picks for it) applied to every picture.
+    ref=tools/reference/cornell/indirect.exr
+    "$lpv" tonemap "$ref" docs/images/reach_reference.png > "$out/exposure.txt"
+    exposure=$(sed -n 's/.*(exposure \([0-9.e+-]*\)).*/\1/p' "$out/exposure.txt")
+    for pair in "sweep|" "propagation|--transport propagation --lookup-offset 0"; do
+        name=${pair%%|*}
+        read -r -a args <<< "${pair#*|}"
+        "$lpv" render cornell --width 320 --height 180 --frames 1 --out "$out/p" "${args[@]}" >/dev/null
+        "$lpv" tonemap "$out/p/indirect.exr" "docs/images/reach_$name.png" --exposure "$exposure" >/dev/null
+    done
+    echo
+    echo "wrote docs/images/reach_reference.png, reach_sweep.png, reach_propagation.png (exposure $exposure)"
+fi
