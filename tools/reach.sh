@@ -2,7 +2,8 @@
 # Where the bounce light is lost and where it piles up (issue 10), all in one run:
 #  1. transport alone, on the CPU reference: one VPL in an empty volume, the irradiance the
 #     propagated volume gives at distance r over the VPL's own (examples/reach.rs), for both
-#     schemes and for a trial of two grid levels;
+#     schemes and for a trial of two grid levels, and the power a square of cells facing it
+#     receives, the propagation against the sweep;
 #  2. the built-in cornell box at 320x180 against tools/reference/cornell: mean indirect
 #     luminance per fifth of the width (the box spans the middle three), energy and relative MAE,
 #     for the defaults (the sweep transport) and its bins, and for the propagation transport
@@ -43,6 +44,9 @@ if [ "$transport" = 1 ]; then
         echo
         "$out/reach" "$scheme"
     done
+    # The power a square of cells facing the VPL receives, propagation against the sweep.
+    echo
+    "$out/reach" squares
     # A two-level trial: fine steps, then the light in flight continued on a 2x coarser grid.
     for k in "16 48" "32 32"; do
         echo

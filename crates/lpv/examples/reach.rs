@@ -6,13 +6,21 @@
 //! `I(theta) = Phi cos(theta) / pi`. 1 is exact transport; the table shows how the ratio falls
 //! with distance and how many iterations it takes to build up.
 //!
-//! `cargo run --release -p lpv --example reach [six | five | cascade K1 K2]`: the six-direction
-//! scheme (default), the five-face one, or a two-level trial: K1 steps on the 64^3 grid, then
+//! `cargo run --release -p lpv --example reach [six | five | cascade K1 K2 | squares]`: the
+//! six-direction scheme (default), the five-face one, `squares` (below), or a two-level trial: K1 steps on the 64^3 grid, then
 //! the light still in flight (the last step's result) continued for K2 steps on a 32^3 grid of
 //! 2 m cells, whose accumulated radiance adds to the fine grid's. Restriction adds the eight
 //! children's intensities, so the coarse radiance `I / (2h)^2` is their radiance summed over 4;
 //! a coarse cell carries the in-flight flux of a one-cell-thick front through 2h per step, so its
 //! accumulated radiance matches the fine grid's where both are smooth (docs/results.md, Reach).
+//!
+//! `squares` compares the propagation with the sweep transport (`reference::sweep`), whose
+//! light arrives in beams (ray effects), so that a single point's irradiance says little: the
+//! power a square of cells facing the VPL receives at distance r on its axis (side 2 r + 1, at
+//! most the volume's), summed over the square's cells, over the vacuum's two-band value there,
+//! `sum (1/4 + (1/2) w.x) I2(w) / d^2`: a beam's irradiance in two bands (the clamped cosine's
+//! bands 0 and 1) from the VPL's two-band intensity `I2` as injected, so that 1 is exact
+//! transport of what was injected.
 
 use glam::{DVec3, IVec3, Vec3};
 use lpv::grid::GridPlacement;
@@ -73,11 +81,15 @@ fn main() {
     let fine = GridPlacement { origin: Vec3::ZERO, cell_size: 1.0, resolution: N };
     let vpl = Vpl { position: SOURCE, normal: DVec3::X, flux: DVec3::ONE };
     let injected = reference::inject(&[vpl], &fine);
+    if args.first().map(String::as_str) == Some("squares") {
+        squares(&injected, &fine);
+        return;
+    }
     let scheme = match args.first().map(String::as_str) {
         None | Some("six") | Some("cascade") => PropagationScheme::SixDirection,
         Some("five") => PropagationScheme::FiveFace,
         Some(other) => {
-            eprintln!("error: unknown mode '{other}' (six, five or cascade K1 K2)");
+            eprintln!("error: unknown mode '{other}' (six, five, cascade K1 K2 or squares)");
             std::process::exit(2);
         }
     };
@@ -134,5 +146,54 @@ fn cascade(injected: &ShGrid, fine: &GridPlacement, k1: u32, k2: u32) {
         println!("\n{label}:\n");
         header();
         println!("| {k1} + {k2} | {} |", row(&[(&sum, fine), (&coarse_sum, &coarse)], dir));
+    }
+}
+
+/// The `squares` table: propagation at 32 and 256 steps against the sweep with 2, 4 and 6 bins
+/// per face side.
+fn squares(injected: &ShGrid, fine: &GridPlacement) {
+    // The VPL's two-band intensity per watt (normal +x): its cosine lobe over pi.
+    let vpl_lobe = lpv::sh::sh_project_cosine_lobe(DVec3::X).map(|c| c / std::f64::consts::PI);
+    let ratio = |g: &ShGrid| -> String {
+        let cells: Vec<String> = DISTANCES
+            .iter()
+            .map(|&r| {
+                let x = SOURCE.x + r;
+                if !fine.contains_cell(fine.cell_of(DVec3::new(x, SOURCE.y, SOURCE.z))) {
+                    return "-".into();
+                }
+                let half = (r as i32).min(31);
+                let (mut got, mut want) = (0.0, 0.0);
+                for j in -half..=half {
+                    for i in -half..=half {
+                        let p = DVec3::new(x, SOURCE.y + i as f64, SOURCE.z + j as f64);
+                        let c = g.get(fine.cell_of(p)).expect("inside");
+                        got += lpv::sh::sh_irradiance(&c[0], DVec3::X);
+                        let d = p - SOURCE;
+                        let w = d.normalize();
+                        let intensity = lpv::sh::sh_eval(&vpl_lobe, w);
+                        want += (0.25 + 0.5 * w.x) * intensity / d.length_squared();
+                    }
+                }
+                format!("{:.3}", got / want)
+            })
+            .collect();
+        cells.join(" | ")
+    };
+    println!("Power on a square of cells facing the VPL at distance r, over the vacuum's (two bands, as injected)\n");
+    let h: Vec<String> = DISTANCES.iter().map(|r| format!("r = {r}")).collect();
+    println!("| transport | {} |", h.join(" | "));
+    println!("|---|{}", "---|".repeat(DISTANCES.len()));
+    let (mut sum, mut step) = (injected.clone(), injected.clone());
+    for k in 1..=256u32 {
+        step = reference::propagate_step_with(&step, PropagationScheme::SixDirection);
+        add(&mut sum, &step);
+        if k == 32 || k == 256 {
+            println!("| propagation, {k} steps | {} |", ratio(&sum));
+        }
+    }
+    for k in [2, 4, 6] {
+        let swept = reference::sweep::sweep(injected, k, None);
+        println!("| sweep, k = {k} | {} |", ratio(&swept));
     }
 }
