@@ -74,9 +74,10 @@ struct GeometryResolveParams {
 @group(0) @binding(6) var<storage, read_write> transmittance: array<f32>;
 // [cell][axis]: albedo (rgb) of the surfaces on the face on the cell's minus side along axis.
 @group(0) @binding(10) var<storage, read_write> face_albedo: array<vec4<f32>>;
-// Per plus-face bin, [axis][36] (reference::sweep::MAX_BINS_PER_SIDE^2): the band 0 and 2 basis
-// of its direction w (sh6_basis, .b.zw unused) with 1 / (4 |w.a|) in .b.z, computed on the CPU.
-@group(0) @binding(11) var<uniform> bin_bases: array<Sh6, 108>;
+// The plus-face bins four at a time, [axis][group of 4 bins][7] (36 bins, 9 groups per axis:
+// reference::sweep::MAX_BINS_PER_SIDE^2): the six band 0 and 2 basis functions (sh6_basis) of
+// the four bins' directions w, one vec4 each, then their 1 / (4 |w.a|); computed on the CPU.
+@group(0) @binding(11) var<uniform> bin_bases: array<vec4<f32>, 189>;
 @group(0) @binding(12) var<storage, read_write> bin_transmittance: array<u32>;
 
 // Rounded to the nearest unit; the conversion saturates, though the range leaves room for the
@@ -256,6 +257,16 @@ fn albedo_at(cell: u32) -> vec4<f32> {
 // The sweep bins' transmittance of the face on the minus side of cell id along axis, whose four
 // geometry cells are `corners`: per bin direction w the largest blocking of any source,
 // Q(w) / (4 |w.a|), as the five directions below.
+// projected_area for four bins at once: `g` indexes the first of their seven vec4.
+fn projected_area4(c: Sh6, g: u32) -> vec4<f32> {
+    let q = c.a.x * bin_bases[g] + c.a.y * bin_bases[g + 1u] + c.a.z * bin_bases[g + 2u] + c.a.w * bin_bases[g + 3u]
+        + c.b.x * bin_bases[g + 4u] + c.b.y * bin_bases[g + 5u];
+    if SQUARED_COSINE {
+        return sqrt(max(c.a.x / SQUARED_COSINE_C0 * q, vec4<f32>(0.0)));
+    }
+    return q;
+}
+
 fn resolve_bins(id: vec3<u32>, axis: u32, corners: vec4<u32>) {
     let res = resolve_params.grid.resolution + 1u;
     let per_source = res * res * res;
@@ -279,17 +290,16 @@ fn resolve_bins(id: vec3<u32>, axis: u32, corners: vec4<u32>) {
         }
         return;
     }
-    for (var b = 0u; b < BINS; b += 2u) {
-        var t = vec2<f32>(0.0);
-        for (var j = 0u; j < 2u; j++) {
-            let basis = bin_bases[axis * 36u + b + j];
-            var blocked = max(projected_area(c0, basis), projected_area(c1, basis));
-            for (var s = 2u; s < resolve_params.source_count; s++) {
-                blocked = max(blocked, projected_area(corner_sum(s * per_source, corners), basis));
-            }
-            t[j] = 1.0 - clamp(basis.b.z * blocked, 0.0, 1.0);
+    // Four bins at a time (BINS is 4, 16 or 36); a group's last vec4 is their face scales.
+    for (var b = 0u; b < BINS; b += 4u) {
+        let g = (axis * 9u + b / 4u) * 7u;
+        var blocked = max(projected_area4(c0, g), projected_area4(c1, g));
+        for (var s = 2u; s < resolve_params.source_count; s++) {
+            blocked = max(blocked, projected_area4(corner_sum(s * per_source, corners), g));
         }
-        bin_transmittance[out + b / 2u] = pack2x16unorm(t);
+        let t = vec4<f32>(1.0) - clamp(bin_bases[g + 6u] * blocked, vec4<f32>(0.0), vec4<f32>(1.0));
+        bin_transmittance[out + b / 2u] = pack2x16unorm(t.xy);
+        bin_transmittance[out + b / 2u + 1u] = pack2x16unorm(t.zw);
     }
 }
 

@@ -47,17 +47,23 @@ pub(crate) fn bin_table(k: u32) -> [BinUniform; MAX_BINS] {
     out
 }
 
-/// Per plus-face bin, `[axis][36]`, where `lpv.geometry_resolve` evaluates the bins'
-/// transmittance: the band 0 and 2 basis of its direction `w` (`sh6_basis`, two vec4, the last
-/// two values unused) with the face scale `1 / (4 |w.a|)` in the seventh value
-/// (`reference::geometry::face_blocking`).
-pub(crate) fn bin_bases(k: u32) -> [[[f32; 4]; 2]; 3 * (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize] {
-    let per_axis = (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize;
-    let mut out = [[[0.0; 4]; 2]; 3 * (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize];
+/// Groups of 4 bins per axis in [`bin_bases`]: `MAX_BINS_PER_SIDE^2 / 4`.
+const BIN_GROUPS: usize = (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize / 4;
+
+/// Where `lpv.geometry_resolve` evaluates the bins' transmittance, the plus-face bins four at a
+/// time (`k^2` is a multiple of 4 for even `k`): `[axis][group][7]` vec4, the six band 0 and 2
+/// basis functions (`sh6_basis`) of the four bins' directions `w`, one vec4 each, then their
+/// face scales `1 / (4 |w.a|)` (`reference::geometry::face_blocking`).
+pub(crate) fn bin_bases(k: u32) -> [[f32; 4]; 3 * BIN_GROUPS * 7] {
+    let mut out = [[0.0; 4]; 3 * BIN_GROUPS * 7];
     for b in reference::sweep_bins(k).iter().filter(|b| b.sign > 0) {
-        let y = crate::sh::sh6_basis(b.direction).map(|c| c as f32);
-        let scale = (0.25 / b.direction[b.axis].abs()) as f32;
-        out[b.axis * per_axis + (b.p + k * b.q) as usize] = [[y[0], y[1], y[2], y[3]], [y[4], y[5], scale, 0.0]];
+        let slot = (b.p + k * b.q) as usize;
+        let g = (b.axis * BIN_GROUPS + slot / 4) * 7;
+        let y = crate::sh::sh6_basis(b.direction);
+        for (j, v) in y.iter().enumerate() {
+            out[g + j][slot % 4] = *v as f32;
+        }
+        out[g + 6][slot % 4] = (0.25 / b.direction[b.axis].abs()) as f32;
     }
     out
 }
