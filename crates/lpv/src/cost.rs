@@ -270,12 +270,19 @@ pub fn geometry_resolve(c: &CostInputs) -> PassCost {
     // The face buffers cover (n + 1)^3 cells, all written; the faces of the volume, 3 n^2 (n + 1),
     // computed (the others are set to fully transmissive).
     let n = c.settings.grid_resolution as u64;
-    // With the sweep, the k^2 bins' transmittance per face too (their directions from a
-    // uniform, no normalisation).
-    let bins = if c.settings.transport == crate::Transport::Sweep { (c.settings.sweep_bins as u64).pow(2) } else { 0 };
-    let written = geometry_cells * ((15 + 3 * bins) * e.transmittance + 3 * e.face_albedo);
+    let written = geometry_cells * (15 * e.transmittance + 3 * e.face_albedo);
     let per_direction = NORMALIZE3 + 3 * 2 + 15 + sources * (4 * 11 + 3 + DOT3 + 1 + 1) + 1;
-    let flops = 3 * n * n * (n + 1) * ((5 + bins) * per_direction + 12 + 3);
+    let mut flops = 3 * n * n * (n + 1) * (5 * per_direction + 12 + 3);
+    // With the sweep and its occlusion, the second dispatch: per face the two corner sums
+    // again (read once more) and per bin, from bases on the CPU, a blocking per source (6 FMA)
+    // and the max, scale, clamp and 1 - b (4); the k^2 unorm16 values written for all faces.
+    let bins = (c.settings.occluded_sweep_bins() as u64).pow(2);
+    let (mut read, mut written) = (read, written);
+    if bins > 0 {
+        read += geometry_cells * sources * 6 * e.geometry_value;
+        written += geometry_cells * 3 * bins * 2;
+        flops += 3 * n * n * (n + 1) * (sources * 4 * 6 + bins * (sources * 6 + 4));
+    }
     PassCost { label: "lpv.geometry_resolve", bytes_read: read, bytes_written: written, flops }
 }
 
@@ -351,12 +358,13 @@ pub fn propagate(c: &CostInputs) -> PassCost {
     PassCost { label: "lpv.propagate", bytes_read: read, bytes_written: written, flops }
 }
 
-/// `lpv.propagate` with [`crate::Transport::Sweep`] (sweep.wgsl): the sum starts as a copy of
-/// the injected volume (written by each cell's first visit); every cell is visited once per
+/// `lpv.propagate` with [`crate::Transport::Sweep`] (sweep.wgsl): the sum starts as the injected
+/// volume (written by each cell's first visit); every cell is visited once per
 /// face of the cube map (six times) with the face's `k^2` bins: it reads its injected SH (3 vectors) and
 /// adds to its f32 sum (read and written), and per bin reads the previous slice's state of the
-/// bin (16 bytes; the bilinear's four reads are neighbours, counted once) and the face's
-/// transmittance with the geometry volume, and writes its own state. Arithmetic per cell and
+/// bin (16 bytes; the bilinear's four reads are neighbours, counted once) and with the geometry
+/// volume the face's unorm16 transmittance (and per visit the four straight-through
+/// transmittances of its sideways faces), and writes its own state. Arithmetic per cell and
 /// bin: the bilinear (3 channels x 3 lerps x 2), the SH accumulation (3 x 4 FMA x 2), the
 /// emission (3 dot products and 3 x 2). The resolve reads the sum and writes the textures.
 pub fn sweep(c: &CostInputs) -> PassCost {
@@ -367,8 +375,8 @@ pub fn sweep(c: &CostInputs) -> PassCost {
     let volume = cells * 3;
     let visits = 6 * cells;
     let textures = if s.dampening { 4 } else { 3 };
-    let transmittance = if s.geometry_volume { e.transmittance } else { 0 };
-    let read = visits * 3 * (e.injection_sh + e.accumulation_sh)
+    let (transmittance, sideways) = if s.geometry_volume { (2, 4 * e.transmittance) } else { (0, 0) };
+    let read = visits * (3 * (e.injection_sh + e.accumulation_sh) + sideways)
         + visits * bins * (16 + transmittance)
         + volume * e.accumulation_sh;
     let written = visits * 3 * e.accumulation_sh + visits * bins * 16 + cells * textures * e.volume_texel;
@@ -440,9 +448,9 @@ mod tests {
         assert_eq!(sweep(5, 8), sweep(5, 64));
         let (k2, k4) = (sweep(2, 32), sweep(4, 32));
         // Per cell and bin update (six faces of k^2 bins): the state read and written, 16 B each,
-        // and the transmittance (f32).
+        // and the transmittance (unorm16).
         let n3 = 32u64.pow(3);
-        assert_eq!(k4.bytes() - k2.bytes(), 6 * n3 * (16 - 4) * (16 + 16 + 4));
+        assert_eq!(k4.bytes() - k2.bytes(), 6 * n3 * (16 - 4) * (16 + 16 + 2));
         assert!(k4.flops > 3 * k2.flops);
     }
 

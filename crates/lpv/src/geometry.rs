@@ -108,7 +108,7 @@ pub(crate) struct Geometry {
     resolve_layout: wgpu::BindGroupLayout,
     resolution: u32,
     /// The sweep bins' band 0 and 2 bases and face scales (`crate::sweep::bin_bases`).
-    bin_directions: wgpu::Buffer,
+    bin_bases: wgpu::Buffer,
 }
 
 impl Geometry {
@@ -153,7 +153,7 @@ impl Geometry {
             &resolve_layout,
             &constants,
         );
-        let bin_directions = {
+        let bin_bases = {
             use wgpu::util::DeviceExt;
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("lpv.geometry_resolve.bin_bases"),
@@ -171,7 +171,7 @@ impl Geometry {
                 &constants,
             )
         });
-        Self { inject, resolve, resolve_bins, inject_layout, resolve_layout, resolution, bin_directions }
+        Self { inject, resolve, resolve_bins, inject_layout, resolve_layout, resolution, bin_bases }
     }
 
     /// i32 of the blocking of `sources` depth buffers, where the albedo volume starts.
@@ -240,7 +240,7 @@ impl Geometry {
                 (5, volume.as_entire_binding()),
                 (6, transmittance.as_entire_binding()),
                 (10, face_albedo.as_entire_binding()),
-                (11, self.bin_directions.as_entire_binding()),
+                (11, self.bin_bases.as_entire_binding()),
                 (12, bin_transmittance.as_entire_binding()),
             ],
         );

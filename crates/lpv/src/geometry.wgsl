@@ -254,9 +254,26 @@ fn albedo_at(cell: u32) -> vec4<f32> {
     return vec4<f32>(v) * resolve_params.cell_areas_per_unit;
 }
 
-// The sweep bins' transmittance of the face on the minus side of cell id along axis, whose four
-// geometry cells are `corners`: per bin direction w the largest blocking of any source,
-// Q(w) / (4 |w.a|), as the five directions below.
+// The four geometry cells around the face on the minus side of cell id along axis.
+fn face_corners(id: vec3<u32>, axis: u32) -> vec4<u32> {
+    let res = resolve_params.grid.resolution + 1u;
+    let u1 = vec3<u32>(unit(axis + 1u));
+    let u2 = vec3<u32>(unit(axis + 2u));
+    return vec4<u32>(
+        geometry_index(id, res),
+        geometry_index(id + u1, res),
+        geometry_index(id + u2, res),
+        geometry_index(id + u1 + u2, res),
+    );
+}
+
+// Which of cell id's three minus faces (0 to n per axis) are faces of the volume: a cell at n
+// along an axis holds only the face normal to it, the volume's plus boundary.
+fn held_faces(id: vec3<u32>) -> vec3<bool> {
+    let inside = id < vec3<u32>(resolve_params.grid.resolution);
+    return vec3<bool>(inside.y && inside.z, inside.z && inside.x, inside.x && inside.y);
+}
+
 // projected_area for four bins at once: `g` indexes the first of their seven vec4.
 fn projected_area4(c: Sh6, g: u32) -> vec4<f32> {
     let q = c.a.x * bin_bases[g] + c.a.y * bin_bases[g + 1u] + c.a.z * bin_bases[g + 2u] + c.a.w * bin_bases[g + 3u]
@@ -267,11 +284,15 @@ fn projected_area4(c: Sh6, g: u32) -> vec4<f32> {
     return q;
 }
 
-fn resolve_bins(id: vec3<u32>, axis: u32, corners: vec4<u32>) {
+// The sweep bins' transmittance of the face on the minus side of cell id along axis: per bin
+// direction w the largest blocking of any source, Q(w) / (4 |w.a|), as the five directions of
+// resolve_face.
+fn resolve_bins(id: vec3<u32>, axis: u32) {
+    let corners = face_corners(id, axis);
     let res = resolve_params.grid.resolution + 1u;
     let per_source = res * res * res;
     // The first two sources (one RSM and the G-buffer: the common case) are summed once, any
-    // further ones again per bin (so that no private array of per-bin maxima is needed).
+    // further ones again per group of bins (so that no private array of maxima is needed).
     let c0 = corner_sum(0u, corners);
     var c1 = c0;
     if resolve_params.source_count > 1u {
@@ -279,7 +300,8 @@ fn resolve_bins(id: vec3<u32>, axis: u32, corners: vec4<u32>) {
     }
     let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS / 2u;
     // Most faces have no surfel in their four cells (band 0 of a sum is sqrt(pi) times its
-    // area, never negative): fully transmissive in every direction, no evaluation.
+    // area, never negative): fully transmissive in every direction, no evaluation (measured:
+    // the dispatch 1.22x faster on cornell_sun, lavapipe).
     var occupied = c0.a.x > 0.0 || c1.a.x > 0.0;
     for (var s = 2u; s < resolve_params.source_count; s++) {
         occupied = occupied || corner_sum(s * per_source, corners).a.x > 0.0;
@@ -313,14 +335,7 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
     let a = unit(axis);
     let e1 = unit(axis + 1u);
     let e2 = unit(axis + 2u);
-    let u1 = vec3<u32>(e1);
-    let u2 = vec3<u32>(e2);
-    let corners = vec4<u32>(
-        geometry_index(id, res),
-        geometry_index(id + u1, res),
-        geometry_index(id + u2, res),
-        geometry_index(id + u1 + u2, res),
-    );
+    let corners = face_corners(id, axis);
     // Per direction w its basis and 1 / (4 w.a): the mean of the four corners over the face's
     // projected area.
     let w1 = normalize(a + 0.5 * e1);
@@ -360,12 +375,10 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
 fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     // Cells 0 to n: a cell at n along an axis holds only the face normal to it, the volume's
     // plus boundary, whose four corners lie in the geometry volume's (n + 1)^3 cells.
-    let n = resolve_params.grid.resolution;
-    if any(id > vec3<u32>(n)) {
+    if any(id > vec3<u32>(resolve_params.grid.resolution)) {
         return;
     }
-    let inside = id < vec3<u32>(n);
-    let holds = vec3<bool>(inside.y && inside.z, inside.z && inside.x, inside.x && inside.y);
+    let holds = held_faces(id);
     for (var axis = 0u; axis < 3u; axis++) {
         if holds[axis] {
             resolve_face(id, axis);
@@ -386,24 +399,13 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
 // same shader as before.
 @compute @workgroup_size(4, 4, 4)
 fn resolve_sweep_bins(@builtin(global_invocation_id) id: vec3<u32>) {
-    let n = resolve_params.grid.resolution;
-    if any(id > vec3<u32>(n)) {
+    if any(id > vec3<u32>(resolve_params.grid.resolution)) {
         return;
     }
-    let res = n + 1u;
-    let inside = id < vec3<u32>(n);
-    let holds = vec3<bool>(inside.y && inside.z, inside.z && inside.x, inside.x && inside.y);
+    let holds = held_faces(id);
     for (var axis = 0u; axis < 3u; axis++) {
         if holds[axis] {
-            let u1 = vec3<u32>(unit(axis + 1u));
-            let u2 = vec3<u32>(unit(axis + 2u));
-            let corners = vec4<u32>(
-                geometry_index(id, res),
-                geometry_index(id + u1, res),
-                geometry_index(id + u2, res),
-                geometry_index(id + u1 + u2, res),
-            );
-            resolve_bins(id, axis, corners);
+            resolve_bins(id, axis);
         } else {
             let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS / 2u;
             for (var b = 0u; b < BINS / 2u; b++) {

@@ -253,6 +253,16 @@ impl Settings {
         Ok(())
     }
 
+    /// Bins per face side whose transmittance `lpv.geometry_resolve` writes: the sweep's with the
+    /// geometry volume, else 0 (nothing reads them).
+    pub(crate) fn occluded_sweep_bins(&self) -> u32 {
+        if self.transport == Transport::Sweep && self.geometry_volume {
+            self.sweep_bins
+        } else {
+            0
+        }
+    }
+
     /// How the propagation steps are specialised on an adapter of `device_type`.
     fn propagate_config(&self, device_type: wgpu::DeviceType) -> propagate::PropagateConfig {
         propagate::PropagateConfig {
@@ -423,10 +433,9 @@ enum TransportPass {
 
 /// Bytes of the sweep bins' transmittance (a placeholder texel when nothing reads it).
 fn bin_transmittance_bytes(s: &Settings) -> u64 {
-    if s.transport == Transport::Sweep && s.geometry_volume {
-        sweep::transmittance_bytes(s.grid_resolution, s.sweep_bins)
-    } else {
-        4
+    match s.occluded_sweep_bins() {
+        0 => 4,
+        k => sweep::transmittance_bytes(s.grid_resolution, k),
     }
 }
 
@@ -506,8 +515,7 @@ impl Lpv {
                 &transmittance,
             )),
         };
-        let sweep_bins = if settings.transport == Transport::Sweep { settings.sweep_bins } else { 0 };
-        let geometry = geometry::Geometry::new(device, n, settings.occlusion_model, sweep_bins);
+        let geometry = geometry::Geometry::new(device, n, settings.occlusion_model, settings.occluded_sweep_bins());
         let apply = apply::Apply::new(device, width, height, settings.dampening, settings.lookup_offset_cells);
         Ok(Self {
             settings: settings.clone(),
