@@ -58,6 +58,12 @@ if [ ! -d "$old_target/release" ] && [ -d "$root/target/release" ]; then
     cp -a "$root/target/release" "$old_target/release"
 fi
 echo "building $rev ($short) in $tree" >&2
+# Every revision's worktree shares $old_target, and cargo judges a workspace crate fresh by its
+# sources' mtimes against its last build, which may have been another revision's: a worktree
+# made earlier has older files, so without this its crates could be taken from whichever
+# revision was built last (seen: a revision failed to compile against a later lpv-scene).
+# Touching them rebuilds this revision's own crates; the registry dependencies stay built.
+find "$tree/crates" -type f -exec touch {} +
 (cd "$tree" && CARGO_TARGET_DIR="$old_target" cargo build --release --quiet -p lpv-cli)
 old_bin="$base/lpv-$short"
 cp "$old_target/release/lpv" "$old_bin"
