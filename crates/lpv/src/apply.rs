@@ -6,6 +6,7 @@ use glam::Mat4;
 use wgpu::TextureFormat;
 
 /// The renderer's G-buffer, as `lpv.apply` reads it. All the same size as the output.
+#[derive(Clone, Copy)]
 pub struct GBufferInputs<'a> {
     /// Camera depth (`texture_depth_2d`, wgpu clip depth 0..1; 1.0 = nothing drawn).
     pub depth: &'a wgpu::TextureView,
@@ -23,6 +24,23 @@ pub const INDIRECT_FORMAT: TextureFormat = TextureFormat::Rgba32Float;
 pub(crate) struct ApplyUniforms {
     pub grid: GridUniform,
     pub world_from_clip: [[f32; 4]; 4],
+    pub boxes: [[f32; 4]; crate::cascade::MAX_CASCADES],
+    pub index: u32,
+    pub count: u32,
+    pub band: f32,
+    pub debug: u32,
+    pub palette: [f32; 4],
+}
+
+/// This cascade's part in the combination of [`crate::Cascades`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CascadeRole<'a> {
+    /// This cascade's and the finer ones' placements, finest first (`index + 1` of them).
+    pub boxes: &'a [crate::GridPlacement],
+    pub count: usize,
+    pub band: f32,
+    /// `Some(colour)`: write the region weight times the colour instead of light.
+    pub debug: Option<[f32; 3]>,
 }
 
 pub(crate) struct Apply {
@@ -30,6 +48,8 @@ pub(crate) struct Apply {
     layout: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
     sampler: wgpu::Sampler,
+    /// A texel of zero that the finest cascade binds as the finer cascades' output.
+    zero: wgpu::TextureView,
     pub output: wgpu::Texture,
     pub output_view: wgpu::TextureView,
 }
@@ -56,6 +76,11 @@ impl Apply {
                 util::sampler(7),
                 util::storage_texture(8, INDIRECT_FORMAT, wgpu::TextureViewDimension::D2),
                 util::texture(9, filterable, d3),
+                util::texture(10, filterable, d3),
+                util::texture(11, filterable, d3),
+                util::texture(12, filterable, d3),
+                util::texture(13, filterable, d3),
+                util::float_texture(14, false),
             ],
         );
         let constants = [("DAMPENING", dampening as u32 as f64), ("LOOKUP_OFFSET", lookup_offset as f64)];
@@ -69,7 +94,9 @@ impl Apply {
         });
         let output = util::storage_texture_target(device, "lpv.indirect", (width, height, 1), INDIRECT_FORMAT);
         let output_view = output.create_view(&Default::default());
-        Self { pipeline, layout, params, sampler, output, output_view }
+        let zero = util::storage_texture_target(device, "lpv.apply.zero", (1, 1, 1), INDIRECT_FORMAT)
+            .create_view(&Default::default());
+        Self { pipeline, layout, params, sampler, zero, output, output_view }
     }
 
     pub fn bind(
@@ -77,7 +104,10 @@ impl Apply {
         device: &wgpu::Device,
         gbuffer: &GBufferInputs,
         volume: &[wgpu::TextureView; 4],
+        ring: Option<&[wgpu::TextureView; 4]>,
+        finer: Option<&wgpu::TextureView>,
     ) -> wgpu::BindGroup {
+        let ring = ring.unwrap_or(volume);
         util::bind_group(
             device,
             "lpv.apply",
@@ -93,12 +123,31 @@ impl Apply {
                 (7, wgpu::BindingResource::Sampler(&self.sampler)),
                 (8, wgpu::BindingResource::TextureView(&self.output_view)),
                 (9, wgpu::BindingResource::TextureView(&volume[3])),
+                (10, wgpu::BindingResource::TextureView(&ring[0])),
+                (11, wgpu::BindingResource::TextureView(&ring[1])),
+                (12, wgpu::BindingResource::TextureView(&ring[2])),
+                (13, wgpu::BindingResource::TextureView(&ring[3])),
+                (14, wgpu::BindingResource::TextureView(finer.unwrap_or(&self.zero))),
             ],
         )
     }
 
-    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, world_from_clip: Mat4) {
-        let u = ApplyUniforms { grid, world_from_clip: world_from_clip.to_cols_array_2d() };
+    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, world_from_clip: Mat4, role: &CascadeRole) {
+        let mut boxes = [[0.0; 4]; crate::cascade::MAX_CASCADES];
+        for (b, g) in boxes.iter_mut().zip(role.boxes) {
+            *b = [g.origin.x, g.origin.y, g.origin.z, g.cell_size];
+        }
+        let [r, g, b] = role.debug.unwrap_or([0.0; 3]);
+        let u = ApplyUniforms {
+            grid,
+            world_from_clip: world_from_clip.to_cols_array_2d(),
+            boxes,
+            index: role.boxes.len() as u32 - 1,
+            count: role.count as u32,
+            band: role.band,
+            debug: role.debug.is_some() as u32,
+            palette: [r, g, b, 0.0],
+        };
         queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&u));
     }
 
@@ -107,7 +156,7 @@ impl Apply {
     }
 
     pub fn gpu_bytes(&self) -> u64 {
-        util::texture_bytes(&self.output) + self.params.size()
+        util::texture_bytes(&self.output) + self.params.size() + 16
     }
 }
 
@@ -125,6 +174,12 @@ mod tests {
             &[
                 ("grid", offset_of!(ApplyUniforms, grid)),
                 ("world_from_clip", offset_of!(ApplyUniforms, world_from_clip)),
+                ("boxes", offset_of!(ApplyUniforms, boxes)),
+                ("index", offset_of!(ApplyUniforms, index)),
+                ("count", offset_of!(ApplyUniforms, count)),
+                ("band", offset_of!(ApplyUniforms, band)),
+                ("debug", offset_of!(ApplyUniforms, debug)),
+                ("palette", offset_of!(ApplyUniforms, palette)),
             ],
         );
     }

@@ -9,6 +9,7 @@ use wgpu::TextureFormat;
 pub(crate) const VPL_FORMAT: TextureFormat = TextureFormat::Rgba32Float;
 
 /// The renderer's reflective shadow map, as `lpv.downsample` reads it.
+#[derive(Clone, Copy)]
 pub struct RsmInputs<'a> {
     /// `Depth32Float` (or any depth format sampled as `texture_depth_2d`), `rsm_size^2`: the
     /// light's clip-space depth, 1.0 where nothing was drawn.

@@ -8,6 +8,9 @@ use crate::GridUniform;
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct InjectUniforms {
     pub grid: GridUniform,
+    pub hole: GridUniform,
+    pub has_hole: u32,
+    pub _pad: [u32; 3],
 }
 
 pub(crate) struct Inject {
@@ -49,8 +52,15 @@ impl Inject {
         Self { pipeline, group, params, size: vpls.size }
     }
 
-    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform) {
-        queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&InjectUniforms { grid }));
+    /// `hole`: skip the VPLs this placement's injection holds (a ring volume).
+    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, hole: Option<&crate::GridPlacement>) {
+        let u = InjectUniforms {
+            grid,
+            hole: hole.map_or(grid, GridUniform::new),
+            has_hole: hole.is_some() as u32,
+            _pad: [0; 3],
+        };
+        queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&u));
     }
 
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass) {
@@ -75,7 +85,14 @@ mod tests {
             &format!("{}\n{}", util::SH_WGSL, include_str!("inject.wgsl")),
             "InjectParams",
             std::mem::size_of::<InjectUniforms>(),
-            &[("grid", std::mem::offset_of!(InjectUniforms, grid))],
+            &[
+                ("grid", std::mem::offset_of!(InjectUniforms, grid)),
+                ("hole", std::mem::offset_of!(InjectUniforms, hole)),
+                ("has_hole", std::mem::offset_of!(InjectUniforms, has_hole)),
+                ("_pad0", std::mem::offset_of!(InjectUniforms, _pad)),
+                ("_pad1", std::mem::offset_of!(InjectUniforms, _pad) + 4),
+                ("_pad2", std::mem::offset_of!(InjectUniforms, _pad) + 8),
+            ],
         );
     }
 }

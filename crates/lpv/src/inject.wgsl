@@ -1,7 +1,7 @@
 // lpv.inject: each VPL adds its clamped-cosine intensity lobe, Phi / pi * max(0, n.w), over the
 // cell's cross-section h^2 (the stored quantity is the cell's radiance, W m^-2 sr^-1, which
 // does not scale with the cell size), to the cell holding its injection point. Prepended:
-// sh.wgsl. CPU reference: reference::inject.
+// sh.wgsl. CPU reference: reference::inject (reference::cascade::inject_ring with a hole).
 //
 // Scatter by atomics: WGSL has no float atomics, so each coefficient is added with a
 // compare-exchange loop on its bits. The buffer layout is the propagation layout,
@@ -9,6 +9,13 @@
 
 struct InjectParams {
     grid: Grid,
+    // A ring volume's hole (reference::cascade::inject_ring): the next finer cascade's box,
+    // whose VPLs are skipped when `has_hole` is 1.
+    hole: Grid,
+    has_hole: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: InjectParams;
@@ -43,6 +50,9 @@ fn inject(@builtin(global_invocation_id) id: vec3<u32>) {
     let p = textureLoad(vpl_pos, id.xy, 0).xyz;
     let cell = grid_cell_of(params.grid, p);
     if !grid_contains(params.grid, cell) {
+        return;
+    }
+    if params.has_hole != 0u && grid_contains(params.hole, grid_cell_of(params.hole, p)) {
         return;
     }
     let h = params.grid.cell_size;

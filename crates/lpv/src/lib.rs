@@ -17,6 +17,7 @@
 //! Units, conventions and the derivation of every constant: `docs/technique.md`.
 
 mod apply;
+pub mod cascade;
 pub mod context;
 pub mod cost;
 mod downsample;
@@ -32,6 +33,7 @@ pub mod timing;
 pub mod util;
 
 pub use apply::{GBufferInputs, INDIRECT_FORMAT};
+pub use cascade::{CascadeBindings, CascadeFrame, Cascades};
 pub use downsample::{RsmBinding, RsmFrame, RsmInputs};
 pub use grid::{GridPlacement, GridUniform};
 pub use propagate::VOLUME_FORMAT;
@@ -141,7 +143,21 @@ pub struct Settings {
     /// exactly along an axis, where its beams would never spread (the bilinear carry of a
     /// zero shift is the identity); measured in docs/results.md, "Reach", against 2 to 6.
     pub sweep_bins: u32,
+    /// Nested cascades (N.6.4), 1 to [`MAX_CASCADES`]: volumes of `grid_resolution^3` cells,
+    /// each with twice the cell size of the one inside it, placed by the caller
+    /// ([`cascade::place`] gives the renderer's rule) and combined by [`Cascades`]. Higher:
+    /// finer light near the camera and a larger reach, each cascade costs about one volume
+    /// (its coarser ones a second transport: docs/technique.md, section 6b). Default 1.
+    pub cascades: u32,
+    /// Width (in the cascade's own cells) of the band inside each inner cascade's border over
+    /// which the next coarser cascade takes over (a smoothstep), beginning
+    /// [`cascade::BORDER_CELLS`] inside the border. Higher: smoother seams, less of each inner
+    /// cascade used at its full weight. Default 2.
+    pub cascade_blend_cells: f32,
 }
+
+/// The most nested cascades [`Settings::cascades`] allows.
+pub const MAX_CASCADES: u32 = cascade::MAX_CASCADES as u32;
 
 /// How light moves through the volume from the injected cells (docs/technique.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -199,6 +215,8 @@ impl Settings {
             transport: Transport::Propagation,
             sweep_bins: 4,
             lookup_offset_cells: 0.0,
+            cascades: 1,
+            cascade_blend_cells: 2.0,
         };
         match preset {
             Preset::Paper => paper,
@@ -241,6 +259,16 @@ impl Settings {
         let inj = self.injection_resolution;
         if !(1..=4096).contains(&inj) || !inj.is_power_of_two() {
             return Err(LpvError::InjectionResolution(inj));
+        }
+        if !(1..=MAX_CASCADES).contains(&self.cascades) {
+            return Err(LpvError::Cascades(self.cascades));
+        }
+        // The band and the border inside it must leave an inner cascade a core of full weight;
+        // a quarter of the grid leaves at least half of it (checked only where cascades nest).
+        let most_band = (self.grid_resolution as f32 / 4.0).max(0.5);
+        let band = self.cascade_blend_cells;
+        if !(band >= 0.5 && (band <= most_band || self.cascades == 1) && band.is_finite()) {
+            return Err(LpvError::CascadeBlend { cells: band, max: most_band });
         }
         if !(0.0..=2.0).contains(&self.lookup_offset_cells) {
             return Err(LpvError::LookupOffset(self.lookup_offset_cells));
@@ -338,6 +366,14 @@ pub enum LpvError {
     SweepBins(u32),
     #[error("multiple bounces need the propagation transport (the sweep carries one bounce)")]
     SweepBounces,
+    #[error("{0} cascades is out of range (1 to {MAX_CASCADES})")]
+    Cascades(u32),
+    #[error("cascade blend band {cells} cells is out of range (0.5 to {max}, a quarter of the grid)")]
+    CascadeBlend { cells: f32, max: f32 },
+    #[error("Lpv::new makes one volume; {0} cascades need lpv::Cascades")]
+    UseCascades(u32),
+    #[error("{got} cascade placements or RSM frame sets given for {want} cascades")]
+    CascadeCount { got: usize, want: usize },
     #[error("geometry camera downsample {0} is out of range (1 to 16)")]
     CameraDownsample(u32),
     #[error("injection resolution {0} is out of range (a power of two from 1 to 4096)")]
@@ -423,12 +459,125 @@ pub struct Lpv {
     /// R, G, B and the luminance volume.
     volume: [wgpu::Texture; 4],
     volume_views: [wgpu::TextureView; 4],
+    /// A coarser cascade's second volume (`reference::cascade`).
+    ring: Option<Ring>,
+}
+
+/// The buffers and textures of one transported volume: the injected SH (`a`), the sum
+/// (`accum`) and the resolved R, G, B and luminance textures.
+struct VolumeSet {
+    a: wgpu::Buffer,
+    accum: wgpu::Buffer,
+    volume: [wgpu::Texture; 4],
+    views: [wgpu::TextureView; 4],
+}
+
+impl VolumeSet {
+    /// Labels `{prefix}.a`, `{prefix}.accum`, `{prefix}.r` and so on.
+    fn new(device: &wgpu::Device, settings: &Settings, prefix: &str) -> Self {
+        let n = settings.grid_resolution;
+        let buffer = |name: &str| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&format!("{prefix}.{name}")),
+                size: sh_volume_bytes(n),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        let (a, accum) = (buffer("a"), buffer("accum"));
+        let luminance_size = if settings.dampening { n } else { 1 };
+        let volume = ["r", "g", "b", "luminance"].map(|c| {
+            let size = if c == "luminance" { luminance_size } else { n };
+            let dim = wgpu::TextureDimension::D3;
+            util::storage_texture_target_dim(device, &format!("{prefix}.{c}"), (size, size, size), VOLUME_FORMAT, dim)
+        });
+        let views = [0, 1, 2, 3].map(|i| volume[i].create_view(&Default::default()));
+        Self { a, accum, volume, views }
+    }
+
+    fn gpu_bytes(&self) -> u64 {
+        self.a.size() + self.accum.size() + self.volume.iter().map(util::texture_bytes).sum::<u64>()
+    }
+}
+
+/// A coarser cascade's ring volume `D_c`: the VPLs outside the next finer cascade, injected and
+/// carried like the main volume through the same occluders.
+struct Ring {
+    set: VolumeSet,
+    inject: inject::Inject,
+    transport: TransportPass,
 }
 
 /// What `lpv.propagate` runs ([`Settings::transport`]).
 enum TransportPass {
     Propagate(propagate::Propagate),
     Sweep(sweep::Sweep),
+}
+
+/// The face buffers `lpv.geometry_resolve` writes and the transports read.
+struct Faces<'a> {
+    bins: &'a wgpu::Buffer,
+    transmittance: &'a wgpu::Buffer,
+    albedo: &'a wgpu::Buffer,
+}
+
+impl TransportPass {
+    /// The transport of `settings` from `volume.0` (injected) into `volume.1` (the sum) and
+    /// `volume.2` (the resolved textures).
+    fn new(
+        device: &wgpu::Device,
+        settings: &Settings,
+        volume: (&wgpu::Buffer, &wgpu::Buffer, &[wgpu::TextureView; 4]),
+        faces: &Faces,
+    ) -> Self {
+        let (a, accum, views) = volume;
+        let n = settings.grid_resolution;
+        match settings.transport {
+            Transport::Propagation => Self::Propagate(propagate::Propagate::new(
+                device,
+                n,
+                settings.propagate_config(device.adapter_info().device_type),
+                a,
+                accum,
+                views,
+                faces.transmittance,
+                faces.albedo,
+            )),
+            Transport::Sweep => Self::Sweep(sweep::Sweep::new(
+                device,
+                n,
+                settings.sweep_bins,
+                settings.geometry_volume,
+                settings.dampening,
+                a,
+                accum,
+                views,
+                faces.bins,
+                faces.transmittance,
+            )),
+        }
+    }
+
+    fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform) {
+        match self {
+            Self::Propagate(p) => p.prepare(queue, grid),
+            Self::Sweep(s) => s.prepare(queue, grid),
+        }
+    }
+
+    fn dispatch(&self, pass: &mut wgpu::ComputePass, iterations: u32) {
+        match self {
+            Self::Propagate(p) => p.dispatch(pass, iterations),
+            Self::Sweep(s) => s.dispatch(pass),
+        }
+    }
+
+    fn gpu_bytes(&self) -> u64 {
+        match self {
+            Self::Propagate(p) => p.gpu_bytes(),
+            Self::Sweep(s) => s.gpu_bytes(),
+        }
+    }
 }
 
 /// Bytes of the sweep bins' transmittance (a placeholder texel when nothing reads it).
@@ -444,6 +593,7 @@ impl Lpv {
     pub const PASSES: [&'static str; 6] =
         ["lpv.downsample", "lpv.inject", "lpv.geometry_inject", "lpv.geometry_resolve", "lpv.propagate", "lpv.apply"];
 
+    /// One volume ([`Settings::cascades`] must be 1: nested cascades are [`Cascades`]).
     pub fn new(
         device: &wgpu::Device,
         settings: &Settings,
@@ -452,26 +602,27 @@ impl Lpv {
         height: u32,
     ) -> Result<Self, LpvError> {
         settings.validate()?;
+        if settings.cascades != 1 {
+            return Err(LpvError::UseCascades(settings.cascades));
+        }
+        Self::level(device, settings, rsm_size, width, height, false)
+    }
+
+    /// One cascade of [`Cascades`]; `ring`: it also carries a ring volume (every cascade but the
+    /// finest).
+    pub(crate) fn level(
+        device: &wgpu::Device,
+        settings: &Settings,
+        rsm_size: u32,
+        width: u32,
+        height: u32,
+        ring: bool,
+    ) -> Result<Self, LpvError> {
+        settings.validate()?;
         Self::check_limits(device, settings, rsm_size, width, height, 1)?;
         let n = settings.grid_resolution;
         let bytes = sh_volume_bytes(n);
-        let buffer = |label: &str| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            })
-        };
-        let a = buffer("lpv.volume.a");
-        let accum = buffer("lpv.volume.accum");
-        let luminance_size = if settings.dampening { n } else { 1 };
-        let volume = ["r", "g", "b", "luminance"].map(|c| {
-            let size = if c == "luminance" { luminance_size } else { n };
-            let dim = wgpu::TextureDimension::D3;
-            util::storage_texture_target_dim(device, &format!("lpv.volume.{c}"), (size, size, size), VOLUME_FORMAT, dim)
-        });
-        let volume_views = [0, 1, 2, 3].map(|i| volume[i].create_view(&Default::default()));
+        let VolumeSet { a, accum, volume, views: volume_views } = VolumeSet::new(device, settings, "lpv.volume");
         let downsample = downsample::Downsample::new(device, rsm_size, settings.injection_resolution);
         let inject = inject::Inject::new(device, downsample.output(), &a);
         let face_buffer = |label: &str, per_cell: u64| {
@@ -490,31 +641,14 @@ impl Lpv {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let config = settings.propagate_config(device.adapter_info().device_type);
-        let transport = match settings.transport {
-            Transport::Propagation => TransportPass::Propagate(propagate::Propagate::new(
-                device,
-                n,
-                config,
-                &a,
-                &accum,
-                &volume_views,
-                &transmittance,
-                &face_albedo,
-            )),
-            Transport::Sweep => TransportPass::Sweep(sweep::Sweep::new(
-                device,
-                n,
-                settings.sweep_bins,
-                settings.geometry_volume,
-                settings.dampening,
-                &a,
-                &accum,
-                &volume_views,
-                &bin_transmittance,
-                &transmittance,
-            )),
-        };
+        let faces = Faces { bins: &bin_transmittance, transmittance: &transmittance, albedo: &face_albedo };
+        let transport = TransportPass::new(device, settings, (&a, &accum, &volume_views), &faces);
+        let ring = ring.then(|| {
+            let set = VolumeSet::new(device, settings, "lpv.ring");
+            let inject = inject::Inject::new(device, downsample.output(), &set.a);
+            let transport = TransportPass::new(device, settings, (&set.a, &set.accum, &set.views), &faces);
+            Ring { set, inject, transport }
+        });
         let geometry = geometry::Geometry::new(device, n, settings.occlusion_model, settings.occluded_sweep_bins());
         let apply = apply::Apply::new(device, width, height, settings.dampening, settings.lookup_offset_cells);
         Ok(Self {
@@ -532,6 +666,7 @@ impl Lpv {
             buffer_bytes: 2 * bytes,
             volume,
             volume_views,
+            ring,
         })
     }
 
@@ -653,6 +788,18 @@ impl Lpv {
         rsms: &[RsmInputs],
         gbuffer: &GBufferInputs,
     ) -> Result<LpvBindings, LpvError> {
+        self.bind_level(device, rsms, gbuffer, None)
+    }
+
+    /// [`Lpv::bind`] of one cascade, whose apply adds to `finer` (the next finer cascade's
+    /// output; `None` for the finest).
+    pub(crate) fn bind_level(
+        &self,
+        device: &wgpu::Device,
+        rsms: &[RsmInputs],
+        gbuffer: &GBufferInputs,
+        finer: Option<&wgpu::TextureView>,
+    ) -> Result<LpvBindings, LpvError> {
         let out = self.apply.output.size();
         Self::check_limits(device, &self.settings, self.downsample.rsm_size, out.width, out.height, rsms.len())?;
         let geometry = self.settings.geometry_volume.then(|| {
@@ -679,7 +826,13 @@ impl Lpv {
         });
         Ok(LpvBindings {
             rsms: rsms.iter().map(|r| self.downsample.bind(device, r)).collect(),
-            apply: self.apply.bind(device, gbuffer, &self.volume_views),
+            apply: self.apply.bind(
+                device,
+                gbuffer,
+                &self.volume_views,
+                self.ring.as_ref().map(|r| &r.set.views),
+                finer,
+            ),
             geometry,
             texels: cost::InputTexels::of(rsms, gbuffer),
         })
@@ -687,6 +840,25 @@ impl Lpv {
 
     /// Upload this frame's placement and matrices.
     pub fn prepare(&self, queue: &wgpu::Queue, bindings: &LpvBindings, frame: &FrameParams) -> Result<(), LpvError> {
+        let role = apply::CascadeRole {
+            boxes: &[frame.placement],
+            count: 1,
+            band: self.settings.cascade_blend_cells,
+            debug: None,
+        };
+        self.prepare_level(queue, bindings, frame, &role, None)
+    }
+
+    /// [`Lpv::prepare`] of one cascade: `role` says how its apply weighs it, `hole` is the next
+    /// finer cascade's placement, whose VPLs its ring volume leaves out.
+    pub(crate) fn prepare_level(
+        &self,
+        queue: &wgpu::Queue,
+        bindings: &LpvBindings,
+        frame: &FrameParams,
+        role: &apply::CascadeRole,
+        hole: Option<&GridPlacement>,
+    ) -> Result<(), LpvError> {
         if frame.rsms.len() != bindings.rsms.len() {
             return Err(LpvError::RsmCount { frames: frame.rsms.len(), bound: bindings.rsms.len() });
         }
@@ -706,10 +878,11 @@ impl Lpv {
         for (b, f) in bindings.rsms.iter().zip(frame.rsms) {
             self.downsample.prepare_rsm(queue, b, grid, f, shift);
         }
-        self.inject.prepare(queue, grid);
-        match &self.transport {
-            TransportPass::Propagate(p) => p.prepare(queue, grid),
-            TransportPass::Sweep(s) => s.prepare(queue, grid),
+        self.inject.prepare(queue, grid, None);
+        self.transport.prepare(queue, grid);
+        if let Some(r) = &self.ring {
+            r.inject.prepare(queue, grid, hole);
+            r.transport.prepare(queue, grid);
         }
         if let Some(g) = &bindings.geometry {
             // Only multiple bounces read the albedo volume: without them no source reads albedo.
@@ -723,7 +896,7 @@ impl Lpv {
                 .collect();
             self.geometry.prepare(queue, g, grid, &frames);
         }
-        self.apply.prepare(queue, grid, frame.world_from_clip);
+        self.apply.prepare(queue, grid, frame.world_from_clip, role);
         Ok(())
     }
 
@@ -750,6 +923,9 @@ impl Lpv {
     ) {
         let [l_down, l_inject, ..] = Self::PASSES;
         encoder.clear_buffer(&self.a, 0, None);
+        if let Some(r) = &self.ring {
+            encoder.clear_buffer(&r.set.a, 0, None);
+        }
         // The RSMs share the VPL images, so each is downsampled and injected in turn; every
         // light adds to the same volume. One span per pass and light.
         for rsm in &bindings.rsms {
@@ -765,6 +941,9 @@ impl Lpv {
                 timestamp_writes: timer.as_deref_mut().and_then(|t| t.compute(l_inject)),
             });
             self.inject.dispatch(&mut pass);
+            if let Some(r) = &self.ring {
+                r.inject.dispatch(&mut pass);
+            }
         }
     }
 
@@ -803,9 +982,9 @@ impl Lpv {
             label: Some(label),
             timestamp_writes: timer.and_then(|t| t.compute(label)),
         });
-        match &self.transport {
-            TransportPass::Propagate(p) => p.dispatch(&mut pass, self.settings.iterations),
-            TransportPass::Sweep(s) => s.dispatch(&mut pass),
+        self.transport.dispatch(&mut pass, self.settings.iterations);
+        if let Some(r) = &self.ring {
+            r.transport.dispatch(&mut pass, self.settings.iterations);
         }
     }
 
@@ -867,6 +1046,11 @@ impl Lpv {
         &self.face_albedo
     }
 
+    /// [`LpvOutputs::indirect`].
+    pub(crate) fn outputs_view(&self) -> &wgpu::TextureView {
+        &self.apply.output_view
+    }
+
     /// The texture behind [`LpvOutputs::indirect`], for readback.
     pub fn indirect_texture(&self) -> &wgpu::Texture {
         &self.apply.output
@@ -897,6 +1081,27 @@ impl Lpv {
             height: out.height,
             texels: bindings.texels,
         })
+        .into_iter()
+        .map(|mut c| {
+            // A ring volume injects the same VPLs and carries a second volume.
+            if self.ring.is_some() && (c.label == "lpv.inject" || c.label == "lpv.propagate") {
+                c.bytes_read *= 2;
+                c.bytes_written *= 2;
+                c.flops *= 2;
+            }
+            c
+        })
+        .collect()
+    }
+
+    /// The ring volume's textures (R, G, B) of a coarser cascade, for readback.
+    pub fn ring_volume_textures(&self) -> Option<[&wgpu::Texture; 3]> {
+        self.ring.as_ref().map(|r| [&r.set.volume[0], &r.set.volume[1], &r.set.volume[2]])
+    }
+
+    /// Where a coarser cascade's ring injection writes ([`Lpv::injection_buffer`]'s layout).
+    pub fn ring_injection_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.ring.as_ref().map(|r| &r.set.a)
     }
 
     /// Bytes of GPU memory held by the technique.
@@ -908,10 +1113,8 @@ impl Lpv {
             + self.downsample.gpu_bytes()
             + self.inject.gpu_bytes()
             + self.bin_transmittance.size()
-            + match &self.transport {
-                TransportPass::Propagate(p) => p.gpu_bytes(),
-                TransportPass::Sweep(s) => s.gpu_bytes(),
-            }
+            + self.transport.gpu_bytes()
+            + self.ring.as_ref().map_or(0, |r| r.set.gpu_bytes() + r.inject.gpu_bytes() + r.transport.gpu_bytes())
             + self.apply.gpu_bytes()
     }
 }

@@ -245,17 +245,7 @@ fn compare_grid(got: &[f32], want: &ShGrid, rel: f64, what: &str) {
 }
 
 fn read_volume(ctx: &GpuContext, lpv: &Lpv) -> ShGrid {
-    let n = lpv.settings().grid_resolution;
-    let channels = lpv.volume_textures().map(|t| ctx.read_texture_f32(t).unwrap());
-    let mut g = ShGrid::zeros(n);
-    for (cell, sh) in g.cells.iter_mut().enumerate() {
-        for ch in 0..3 {
-            for k in 0..4 {
-                sh[ch][k] = channels[ch][4 * cell + k] as f64;
-            }
-        }
-    }
-    g
+    read_channels(ctx, lpv.settings().grid_resolution, lpv.volume_textures())
 }
 
 #[test]
@@ -308,16 +298,7 @@ fn placement_n(n: u32) -> GridPlacement {
 }
 
 fn upload_grid(ctx: &GpuContext, lpv: &Lpv, g: &ShGrid) {
-    let cells = g.cells.len();
-    let mut data = vec![0.0f32; 12 * cells];
-    for (cell, sh) in g.cells.iter().enumerate() {
-        for ch in 0..3 {
-            for k in 0..4 {
-                data[(ch * cells + cell) * 4 + k] = sh[ch][k] as f32;
-            }
-        }
-    }
-    ctx.queue.write_buffer(lpv.injection_buffer(), 0, bytemuck::cast_slice(&data));
+    upload_grid_to(ctx, lpv.injection_buffer(), g);
 }
 
 /// Relative tolerance (of the largest coefficient) of a propagated sum: f32 to 1e-5; with
@@ -587,24 +568,7 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32) 
             let want =
                 reference::indirect_radiance_with(&vol, &grid, surface, nrm, alb, dampening, lookup_offset as f64);
             let factor = if dampening { reference::dampening_factor(&vol, &grid, p, nrm) } else { 1.0 };
-            // Spread of the unclamped radiance at the eight cells the lookup blends.
-            let t = grid.grid_from_world(p) - DVec3::splat(0.5);
-            let base = IVec3::new(t.x.floor() as i32, t.y.floor() as i32, t.z.floor() as i32);
-            let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
-            for corner in 0..8 {
-                let c = (base + IVec3::new(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1))
-                    .clamp(IVec3::ZERO, IVec3::splat(n as i32 - 1));
-                let sh = vol.get(c).unwrap();
-                let e = DVec3::new(
-                    lpv::sh::sh_irradiance(&sh[0], -nrm),
-                    lpv::sh::sh_irradiance(&sh[1], -nrm),
-                    lpv::sh::sh_irradiance(&sh[2], -nrm),
-                );
-                let r = alb * e / std::f64::consts::PI;
-                lo = lo.min(r);
-                hi = hi.max(r);
-            }
-            let mut tol = (hi - lo) / 16.0 + want.abs() * 1e-4 + DVec3::splat(1e-6);
+            let mut tol = corner_spread(&vol, &grid, p, nrm, alb) / 16.0 + want.abs() * 1e-4 + DVec3::splat(1e-6);
             if factor < 1.0 {
                 damped += 1;
                 tol += 0.05 * want.abs() / factor.max(1e-3);
@@ -1111,4 +1075,352 @@ fn sweep_matches_cpu() {
             assert!(diff > 0.01, "{label}: the sideways faces changed nothing ({diff})");
         }
     }
+}
+
+/// `[channel][cell][4]` f32 of `g` into `buffer` (an injection buffer's layout).
+fn upload_grid_to(ctx: &GpuContext, buffer: &wgpu::Buffer, g: &ShGrid) {
+    let cells = g.cells.len();
+    let mut data = vec![0.0f32; 12 * cells];
+    for (cell, sh) in g.cells.iter().enumerate() {
+        for ch in 0..3 {
+            for k in 0..4 {
+                data[(ch * cells + cell) * 4 + k] = sh[ch][k] as f32;
+            }
+        }
+    }
+    ctx.queue.write_buffer(buffer, 0, bytemuck::cast_slice(&data));
+}
+
+fn read_channels(ctx: &GpuContext, n: u32, textures: [&wgpu::Texture; 3]) -> ShGrid {
+    let channels = textures.map(|t| ctx.read_texture_f32(t).unwrap());
+    let mut g = ShGrid::zeros(n);
+    for (cell, sh) in g.cells.iter_mut().enumerate() {
+        for ch in 0..3 {
+            for k in 0..4 {
+                sh[ch][k] = channels[ch][4 * cell + k] as f64;
+            }
+        }
+    }
+    g
+}
+
+/// The spread of the unclamped radiance over the eight cells a trilinear lookup at `p` blends:
+/// what the hardware's fixed-point trilinear weights can move the result by (times 1/16).
+fn corner_spread(vol: &ShGrid, grid: &GridPlacement, p: DVec3, nrm: DVec3, alb: DVec3) -> DVec3 {
+    let n = grid.resolution as i32;
+    let t = grid.grid_from_world(p) - DVec3::splat(0.5);
+    let base = IVec3::new(t.x.floor() as i32, t.y.floor() as i32, t.z.floor() as i32);
+    let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
+    for corner in 0..8 {
+        let c = (base + IVec3::new(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1))
+            .clamp(IVec3::ZERO, IVec3::splat(n - 1));
+        let sh = vol.get(c).unwrap();
+        let e = DVec3::new(
+            lpv::sh::sh_irradiance(&sh[0], -nrm),
+            lpv::sh::sh_irradiance(&sh[1], -nrm),
+            lpv::sh::sh_irradiance(&sh[2], -nrm),
+        );
+        let r = alb * e / std::f64::consts::PI;
+        lo = lo.min(r);
+        hi = hi.max(r);
+    }
+    hi - lo
+}
+
+/// Three nested cascades with random volumes (every cascade's and the coarser ones' rings),
+/// applied finest first: the coarsest output against `reference::cascade::cascaded_radiance`,
+/// on pixels spread over every cascade's region and the blend bands between them.
+#[test]
+fn cascaded_application_matches_cpu() {
+    use lpv::cascade::{place, PlaceInputs};
+    use lpv::reference::cascade as rc;
+    let ctx = gpu();
+    let mut rng = Rand::seed_from_u64(21);
+    let (n, count, offset, band) = (8u32, 3u32, 0.5f32, 2.0f32);
+    let grids = place(&PlaceInputs {
+        eye: Vec3::new(0.1, 0.2, 0.15),
+        forward: Vec3::new(0.3, -0.2, -1.0),
+        scene: (Vec3::splat(-50.0), Vec3::splat(50.0)),
+        resolution: n,
+        count,
+        outer_cell: 0.5,
+        view_shift: 0.25,
+        inner_margin_cells: 3.0,
+        snap: true,
+    });
+    let (w, h) = (64u32, 48u32);
+    let eye = DVec3::new(0.4, 0.6, 6.0);
+    let view = DMat4::look_at_rh(eye, grids[0].centre().as_dvec3(), DVec3::Y);
+    let proj = DMat4::perspective_rh(40f64.to_radians(), w as f64 / h as f64, 0.5, 20.0);
+    let clip_from_world = (proj * view).as_mat4();
+    let world_from_clip = clip_from_world.inverse();
+    let inv64 = world_from_clip.as_dmat4();
+    let pixels = (w * h) as usize;
+    let (mut depth, mut normal, mut albedo) =
+        (vec![1.0f32; pixels], vec![0.0f32; 4 * pixels], vec![0.0f32; 4 * pixels]);
+    let ndc = |x: u32, y: u32, z: f64| {
+        DVec4::new((x as f64 + 0.5) / w as f64 * 2.0 - 1.0, 1.0 - (y as f64 + 0.5) / h as f64 * 2.0, z, 1.0)
+    };
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let far = inv64 * ndc(x, y, 1.0);
+            let dir = (far.truncate() / far.w - eye).normalize();
+            // A point inside a random cascade's box, so that every region and band is hit.
+            let g = grids[rng.random_range(0..count as usize)];
+            let (lo, hi) = (g.origin.as_dvec3() + 0.01, g.max().as_dvec3() - 0.01);
+            let (t0, t1) = ((lo - eye) / dir, (hi - eye) / dir);
+            let (tmin, tmax) = (t0.min(t1).max_element(), t0.max(t1).min_element());
+            if tmin >= tmax || rng.random_bool(0.05) {
+                continue;
+            }
+            let p = eye + dir * rng.random_range(tmin..tmax);
+            let c = clip_from_world.as_dmat4() * p.extend(1.0);
+            depth[i] = (c.z / c.w) as f32;
+            normal[4 * i..4 * i + 3].copy_from_slice(&random_unit(&mut rng).as_vec3().to_array());
+            albedo[4 * i..4 * i + 3].copy_from_slice(&[0.2, 0.5, 0.9].map(|a: f32| a * rng.random_range(0.5..1.0)));
+        }
+    }
+    let depth_tex = depth_texture(&ctx, w, h, &depth);
+    let normal_tex = float_texture(&ctx, "test.gbuffer.normal", w, h, TextureFormat::Rgba32Float, &normal);
+    let albedo_tex = float_texture(&ctx, "test.gbuffer.albedo", w, h, TextureFormat::Rgba32Float, &albedo);
+    let settings = Settings {
+        grid_resolution: n,
+        iterations: 0,
+        injection_resolution: 4,
+        lookup_offset_cells: offset,
+        cascades: count,
+        cascade_blend_cells: band,
+        ..Settings::preset(Preset::Paper)
+    };
+    let cascades = lpv::Cascades::new(&ctx.device, &settings, 4, w, h).expect("valid settings");
+    let gviews = [&depth_tex, &normal_tex, &albedo_tex].map(|t| t.create_view(&Default::default()));
+    let no_rsms: Vec<Vec<RsmInputs>> = vec![Vec::new(); count as usize];
+    let bindings = cascades
+        .bind(&ctx.device, &no_rsms, &GBufferInputs { depth: &gviews[0], normal: &gviews[1], albedo: &gviews[2] })
+        .unwrap();
+    let no_frames = vec![Vec::new(); count as usize];
+    let frame = lpv::CascadeFrame { placements: &grids, rsms: &no_frames, world_from_clip, debug: false };
+    cascades.prepare(&ctx.queue, &bindings, &frame).unwrap();
+    for lpv in cascades.levels() {
+        upload_grid_to(&ctx, lpv.injection_buffer(), &random_volume(&mut rng, n));
+        if let Some(ring) = lpv.ring_injection_buffer() {
+            upload_grid_to(&ctx, ring, &random_volume(&mut rng, n));
+        }
+    }
+    assert!(cascades.levels()[0].ring_injection_buffer().is_none(), "the finest cascade has no ring");
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    for (lpv, b) in cascades.levels().iter().zip(bindings.levels()) {
+        lpv.encode_propagation(&mut enc, None);
+        lpv.encode_apply(&mut enc, b, None);
+    }
+    ctx.queue.submit([enc.finish()]);
+    ctx.check().expect("no validation errors");
+
+    let alls: Vec<ShGrid> = cascades.levels().iter().map(|l| read_volume(&ctx, l)).collect();
+    let rings: Vec<Option<ShGrid>> =
+        cascades.levels().iter().map(|l| l.ring_volume_textures().map(|t| read_channels(&ctx, n, t))).collect();
+    let levels: Vec<rc::Level> =
+        (0..count as usize).map(|c| rc::Level { grid: grids[c], all: &alls[c], ring: rings[c].as_ref() }).collect();
+    let got = ctx.read_texture_f32(cascades.indirect_texture()).unwrap();
+    let (mut checked, mut blended, mut ringed) = (0, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let g = DVec3::new(got[4 * i] as f64, got[4 * i + 1] as f64, got[4 * i + 2] as f64);
+            if depth[i] >= 1.0 {
+                assert_eq!(g, DVec3::ZERO, "sky pixel ({x}, {y}) got {g}");
+                continue;
+            }
+            let wp = inv64 * ndc(x, y, depth[i] as f64);
+            let surface = wp.truncate() / wp.w;
+            let nrm = DVec3::new(normal[4 * i] as f64, normal[4 * i + 1] as f64, normal[4 * i + 2] as f64).normalize();
+            let alb = DVec3::new(albedo[4 * i] as f64, albedo[4 * i + 1] as f64, albedo[4 * i + 2] as f64);
+            let want = rc::cascaded_radiance(&levels, surface, nrm, alb, false, offset as f64, band as f64);
+            let weights = rc::weights(surface, &grids, band as f64);
+            let mut tol = want.abs() * 1e-4 + DVec3::splat(1e-6);
+            for (c, level) in levels.iter().enumerate() {
+                let p = reference::lookup_point(surface, nrm, grids[c].cell_size as f64, offset as f64);
+                let r = rc::ring_weight(surface, &grids, c, band as f64);
+                let term = |v: &ShGrid| {
+                    reference::indirect_radiance_with(v, &grids[c], surface, nrm, alb, false, offset as f64).abs()
+                };
+                tol += weights[c] * (corner_spread(level.all, &grids[c], p, nrm, alb) / 16.0 + 1e-4 * term(level.all));
+                if let Some(ring) = level.ring {
+                    tol += r * (corner_spread(ring, &grids[c], p, nrm, alb) / 16.0 + 1e-4 * term(ring));
+                    if r > 0.0 && r < 1.0 {
+                        ringed += 1;
+                    }
+                }
+            }
+            if weights.iter().filter(|&&w| w > 0.0 && w < 1.0).count() >= 2 {
+                blended += 1;
+            }
+            assert!(
+                (g - want).abs().cmple(tol).all(),
+                "pixel ({x}, {y}) at {surface}: GPU {g} CPU {want} tolerance {tol}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > pixels / 4, "only {checked} pixels checked");
+    assert!(blended > 50 && ringed > 50, "only {blended} blended and {ringed} ring-weighted pixels: too few");
+}
+
+/// Two cascades fed the same RSM: each cascade's volume holds every VPL inside it (as one volume
+/// would), the coarse one's ring exactly those outside the fine one; VPLs all inside the finest
+/// cascade inject the same total flux into every cascade and nothing into the ring.
+#[test]
+fn cascade_injection_matches_cpu_and_conserves_flux() {
+    let fine = GridPlacement { origin: Vec3::splat(-0.5), cell_size: 0.125, resolution: 8 };
+    let coarse = placement();
+    // Anywhere in the coarse cascade, then only inside the fine one.
+    inject_cascades(31, [fine, coarse], |_| true);
+    let (inner, vpls) = inject_cascades(32, [fine, coarse], |p| {
+        let g = fine.grid_from_world(p);
+        g.min_element() > 0.05 && g.max_element() < 7.95
+    });
+    let flux = |g: &ShGrid, grid: &GridPlacement| -> DVec3 {
+        // A VPL adds its flux times a fixed band-0 coefficient over h^2 to its cell: the sum of
+        // Y0,0 times h^2 is the total flux times that constant, in every cascade alike.
+        let h2 = (grid.cell_size as f64).powi(2);
+        g.cells.iter().fold(DVec3::ZERO, |a, c| a + DVec3::new(c[0][0], c[1][0], c[2][0]) * h2)
+    };
+    let one = reference::inject(&vpls, &fine);
+    let want = flux(&one, &fine);
+    assert!(want.min_element() > 0.0, "no flux injected: the test checks nothing");
+    for (c, grid) in [fine, coarse].iter().enumerate() {
+        let got = flux(&inner[c].0, grid);
+        assert!(
+            (got - want).abs().max_element() <= 1e-5 * want.max_element(),
+            "cascade {c}: flux {got} against one volume's {want}"
+        );
+    }
+    let ring = inner[1].1.as_ref().expect("the coarse cascade has a ring");
+    assert!(
+        ring.cells.iter().all(|c| c.iter().flatten().all(|&v| v == 0.0)),
+        "VPLs of the finest cascade reached the ring"
+    );
+}
+
+/// Injects a random RSM's surfels (those at which `keep` holds; no shifts, so that a VPL's
+/// position is its surfel's in every cascade) into two cascades, compares each cascade's
+/// injection and the coarse one's ring with the CPU, and returns them (as read back) with the
+/// VPLs.
+fn inject_cascades(
+    seed: u64,
+    grids: [GridPlacement; 2],
+    keep: impl Fn(DVec3) -> bool,
+) -> (Vec<(ShGrid, Option<ShGrid>)>, Vec<Vpl>) {
+    let ctx = gpu();
+    let mut rng = Rand::seed_from_u64(seed);
+    let rsm = 32u32;
+    let light_dir = DVec3::new(-0.3, -1.0, 0.2).normalize();
+    let view = DMat4::look_to_rh(-light_dir * 2.5, light_dir, DVec3::Z);
+    let proj = DMat4::orthographic_rh(-1.2, 1.2, -1.2, 1.2, 0.1, 5.0);
+    let world_from_light_clip = (proj * view).inverse().as_mat4();
+    let m64 = world_from_light_clip.as_dmat4();
+    let flux_scale = (2.4 / rsm as f64).powi(2) as f32;
+    let count = (rsm * rsm) as usize;
+    let (mut depth, mut normal, mut flux) = (vec![1.0f32; count], vec![0.0f32; 4 * count], vec![0.0f32; 4 * count]);
+    let mut vpls = Vec::new();
+    for y in 0..rsm {
+        for x in 0..rsm {
+            let i = (y * rsm + x) as usize;
+            let d: f32 = rng.random_range(0.3..0.7);
+            let ndc = DVec4::new(
+                (x as f64 + 0.5) / rsm as f64 * 2.0 - 1.0,
+                1.0 - (y as f64 + 0.5) / rsm as f64 * 2.0,
+                d as f64,
+                1.0,
+            );
+            let w = m64 * ndc;
+            let p = w.truncate() / w.w;
+            if !keep(p) || grids.iter().any(|g| near_cell_face(g, p)) {
+                continue;
+            }
+            let mut n = random_unit(&mut rng);
+            if n.dot(-light_dir) < 0.0 {
+                n = -n;
+            }
+            let n32 = n.as_vec3();
+            let density = Vec3::new(rng.random_range(0.1..2.0), rng.random_range(0.1..2.0), rng.random_range(0.1..2.0));
+            depth[i] = d;
+            normal[4 * i..4 * i + 3].copy_from_slice(&n32.to_array());
+            flux[4 * i..4 * i + 3].copy_from_slice(&density.to_array());
+            vpls.push(Vpl {
+                position: p,
+                normal: n32.as_dvec3().normalize(),
+                flux: density.as_dvec3() * flux_scale as f64,
+            });
+        }
+    }
+    assert!(vpls.len() > 50, "only {} VPLs: the test checks too little", vpls.len());
+    let depth_tex = depth_texture(&ctx, rsm, rsm, &depth);
+    let normal_tex = float_texture(&ctx, "test.rsm.normal", rsm, rsm, TextureFormat::Rgba32Float, &normal);
+    let flux_tex = float_texture(&ctx, "test.rsm.flux", rsm, rsm, TextureFormat::Rgba32Float, &flux);
+    let settings = Settings {
+        grid_resolution: 8,
+        iterations: 0,
+        injection_resolution: rsm,
+        normal_shift_cells: 0.0,
+        light_shift_cells: 0.0,
+        cascades: 2,
+        ..Settings::preset(Preset::Paper)
+    };
+    let cascades = lpv::Cascades::new(&ctx.device, &settings, rsm, 4, 4).expect("valid settings");
+    let dummy = Dummy::new(&ctx);
+    let (dv, cv) = (dummy.depth.create_view(&Default::default()), dummy.color.create_view(&Default::default()));
+    let views = [&depth_tex, &normal_tex, &flux_tex].map(|t| t.create_view(&Default::default()));
+    let inputs = vec![vec![RsmInputs { depth: &views[0], normal: &views[1], flux: &views[2] }]; 2];
+    let bindings =
+        cascades.bind(&ctx.device, &inputs, &GBufferInputs { depth: &dv, normal: &cv, albedo: &cv }).unwrap();
+    let frame = RsmFrame {
+        world_from_light_clip,
+        flux_scale,
+        light: (-light_dir).extend(0.0).as_vec4(),
+        irradiance: Vec3::ONE,
+    };
+    let frames = vec![vec![frame]; 2];
+    cascades
+        .prepare(
+            &ctx.queue,
+            &bindings,
+            &lpv::CascadeFrame { placements: &grids, rsms: &frames, world_from_clip: Mat4::IDENTITY, debug: false },
+        )
+        .unwrap();
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    for (lpv, b) in cascades.levels().iter().zip(bindings.levels()) {
+        lpv.encode_injection(&mut enc, b, None);
+    }
+    ctx.queue.submit([enc.finish()]);
+    ctx.check().expect("no validation errors");
+    let to_grid = |buffer: &wgpu::Buffer| {
+        let v = f32s(&ctx.read_buffer(buffer).unwrap());
+        let mut g = ShGrid::zeros(8);
+        let cells = g.cells.len();
+        for (cell, sh) in g.cells.iter_mut().enumerate() {
+            for ch in 0..3 {
+                for k in 0..4 {
+                    sh[ch][k] = v[(ch * cells + cell) * 4 + k] as f64;
+                }
+            }
+        }
+        (g, v)
+    };
+    let mut out = Vec::new();
+    for (c, lpv) in cascades.levels().iter().enumerate() {
+        let (main, raw) = to_grid(lpv.injection_buffer());
+        compare_grid(&raw, &reference::inject(&vpls, &grids[c]), 1e-5, &format!("cascade {c} injection"));
+        let ring = lpv.ring_injection_buffer().map(|b| {
+            let (ring, raw) = to_grid(b);
+            let want = reference::cascade::inject_ring(&vpls, &grids[c], &grids[c - 1]);
+            if want.cells.iter().any(|c| c.iter().flatten().any(|&v| v != 0.0)) {
+                compare_grid(&raw, &want, 1e-5, &format!("cascade {c} ring"));
+            }
+            ring
+        });
+        out.push((main, ring));
+    }
+    (out, vpls)
 }

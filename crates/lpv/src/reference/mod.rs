@@ -5,6 +5,7 @@
 //! Units: VPL flux in W; the volume's cells hold SH radiant intensity over the cell's
 //! cross-section, `I / h^2` (W m^-2 sr^-1, the cell's radiance), see `docs/technique.md`.
 
+pub mod cascade;
 pub mod geometry;
 pub mod sweep;
 
