@@ -6,7 +6,7 @@ use crate::{pass_key, settings_json, SceneArgs, TechniqueArgs};
 use anyhow::{bail, Context, Result};
 use lpv::cost::PassCost;
 use lpv::timing::{median, percentile, FrameTimes, GpuTimer};
-use lpv_render::Renderer;
+use lpv_render::{RenderSettings, Renderer};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -46,9 +46,9 @@ pub(crate) struct BenchReportArgs {
     json: Option<PathBuf>,
 }
 
-/// Timed passes per frame: the renderer's and the technique's, with room for eight lights'
-/// shadow, RSM, downsample and inject passes.
-const MAX_SPANS: u32 = 64;
+/// Timed passes per frame: the renderer's and the technique's, with room for eight cascades of
+/// eight lights' RSM, downsample and inject passes.
+pub(crate) const MAX_SPANS: u32 = 512;
 
 pub(crate) fn run(args: &BenchArgs) -> Result<()> {
     if !(1..=100_000).contains(&args.frames) {
@@ -59,57 +59,40 @@ pub(crate) fn run(args: &BenchArgs) -> Result<()> {
             bail!("--json {} is a folder; give a file name", path.display());
         }
     }
-    let (settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
+    let counts = args.technique.cascade_counts()?;
+    let (first, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
     let (scene, camera) = args.view.load()?;
     let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, MAX_SPANS).ok_or_else(|| {
         anyhow::anyhow!("adapter '{}' has no timestamp queries, which lpv bench needs", ctx.info.name)
     })?;
     let roof = lpv::roofline::measure(&ctx.device, &ctx.queue).context("measuring the roofline")?;
-    let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
-    if let Some(cam) = &camera {
-        renderer.set_camera(cam)?;
-    }
-
-    // The warm-up frame compiles what the driver compiles lazily; its times are dropped.
-    renderer.render(&ctx, Some(&mut timer))?;
-    timer.finish().context("reading GPU timestamps")?;
-    let bar = indicatif::ProgressBar::new(args.frames as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("bench {bar:30} {pos}/{len} frames")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let mut frames = Vec::with_capacity(args.frames as usize);
-    for _ in 0..args.frames {
-        if args.redraw_light_maps {
-            renderer.invalidate_light_maps();
+    let mut runs = Vec::with_capacity(counts.len());
+    for &count in &counts {
+        let settings = RenderSettings { lpv: lpv::Settings { cascades: count, ..first.lpv.clone() }, ..first.clone() };
+        settings.validate()?;
+        let report = bench_one(args, &ctx, &scene, camera.as_ref(), &settings, &mut timer, &roof)?;
+        if counts.len() > 1 {
+            println!("### {count} cascade{}\n", if count == 1 { "" } else { "s" });
         }
-        renderer.render(&ctx, Some(&mut timer))?;
-        let done = timer.poll().context("reading GPU timestamps")?;
-        bar.inc(done.len() as u64);
-        frames.extend(done);
+        print!("{}", report.markdown());
+        if counts.len() > 1 {
+            println!();
+        }
+        let frame = &report.frame;
+        if !std::io::stderr().is_terminal() {
+            eprintln!(
+                "benched {} frames of {} at {}x{} with {count} cascade(s) on {}: frame median {:.3} ms (p10 {:.3}, p90 {:.3})",
+                args.frames, args.view.scene, settings.width, settings.height, ctx.info.name, frame.0, frame.1, frame.2
+            );
+        }
+        runs.push((count, settings, report));
     }
-    frames.extend(timer.finish().context("reading GPU timestamps")?);
-    bar.finish_and_clear();
-    if frames.len() != args.frames as usize {
-        bail!("{} of {} frames came back from the GPU with timestamps", frames.len(), args.frames);
-    }
-
-    let costs: Vec<PassCost> = renderer
-        .lpv_pass_costs()
-        .into_iter()
-        .chain(render_costs(settings.width, settings.height, renderer.suns().len() as u64))
-        .collect();
-    let report = Report::new(&frames, &costs, &roof);
-    print!("{}", report.markdown());
-    let frame = &report.frame;
-    if !std::io::stderr().is_terminal() {
-        eprintln!(
-            "benched {} frames of {} at {}x{} on {}: frame median {:.3} ms (p10 {:.3}, p90 {:.3})",
-            args.frames, args.view.scene, settings.width, settings.height, ctx.info.name, frame.0, frame.1, frame.2
-        );
+    if counts.len() > 1 {
+        print!("{}", cascade_table(&runs));
     }
     if let Some(path) = &args.json {
-        let json = serde_json::json!({
+        let (_, settings, report) = &runs[0];
+        let mut json = serde_json::json!({
             "adapter": ctx.info.name,
             "backend": ctx.backend_name(),
             "driver": ctx.info.driver,
@@ -121,16 +104,107 @@ pub(crate) fn run(args: &BenchArgs) -> Result<()> {
             "redraw_light_maps": args.redraw_light_maps,
             "settings": settings_json(&settings.lpv),
             "passes": report.passes_json(),
-            "frame": { "median_ms": frame.0, "p10_ms": frame.1, "p90_ms": frame.2 },
+            "frame": { "median_ms": report.frame.0, "p10_ms": report.frame.1, "p90_ms": report.frame.2 },
             "roofline": {
                 "bandwidth_gb_s": roof.bandwidth_bytes_per_s * 1e-9,
                 "gflop_s": roof.flops_per_s * 1e-9,
                 "method": roof.method(),
             },
         });
+        if counts.len() > 1 {
+            json["cascades"] = runs
+                .iter()
+                .map(|(count, _, r)| {
+                    serde_json::json!({
+                        "cascades": count,
+                        "passes": r.passes_json(),
+                        "frame": { "median_ms": r.frame.0, "p10_ms": r.frame.1, "p90_ms": r.frame.2 },
+                    })
+                })
+                .collect();
+        }
         write_json_atomically(path, &json)?;
     }
     Ok(())
+}
+
+/// The paper's cascade table: per pass, the median ms for each cascade count, and the frame.
+fn cascade_table(runs: &[(u32, RenderSettings, Report)]) -> String {
+    let mut s = String::from("| pass (median ms) |");
+    for (count, _, _) in runs {
+        s += &format!(" {count} |");
+    }
+    s += "\n|---|";
+    s += &"---:|".repeat(runs.len());
+    s += "\n";
+    let mut labels: Vec<&'static str> = Vec::new();
+    for (_, _, r) in runs {
+        for row in &r.rows {
+            if !labels.contains(&row.label) {
+                labels.push(row.label);
+            }
+        }
+    }
+    for label in labels {
+        s += &format!("| {label} |");
+        for (_, _, r) in runs {
+            match r.rows.iter().find(|row| row.label == label) {
+                Some(row) => s += &format!(" {:.3} |", row.stats.0),
+                None => s += " - |",
+            }
+        }
+        s += "\n";
+    }
+    s += "| frame |";
+    for (_, _, r) in runs {
+        s += &format!(" {:.3} |", r.frame.0);
+    }
+    s + "\n"
+}
+
+/// One warm-up frame and `args.frames` timed ones with `settings`.
+fn bench_one(
+    args: &BenchArgs,
+    ctx: &lpv::context::GpuContext,
+    scene: &lpv_scene::Scene,
+    camera: Option<&lpv_scene::Camera>,
+    settings: &RenderSettings,
+    timer: &mut GpuTimer,
+    roof: &lpv::roofline::Roofline,
+) -> Result<Report> {
+    let mut renderer = Renderer::new(ctx, scene, settings)?;
+    if let Some(cam) = camera {
+        renderer.set_camera(cam)?;
+    }
+    // The warm-up frame compiles what the driver compiles lazily; its times are dropped.
+    renderer.render(ctx, Some(timer))?;
+    timer.finish().context("reading GPU timestamps")?;
+    let bar = indicatif::ProgressBar::new(args.frames as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("bench {bar:30} {pos}/{len} frames")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut frames = Vec::with_capacity(args.frames as usize);
+    for _ in 0..args.frames {
+        if args.redraw_light_maps {
+            renderer.invalidate_light_maps();
+        }
+        renderer.render(ctx, Some(timer))?;
+        let done = timer.poll().context("reading GPU timestamps")?;
+        bar.inc(done.len() as u64);
+        frames.extend(done);
+    }
+    frames.extend(timer.finish().context("reading GPU timestamps")?);
+    bar.finish_and_clear();
+    if frames.len() != args.frames as usize {
+        bail!("{} of {} frames came back from the GPU with timestamps", frames.len(), args.frames);
+    }
+    let costs: Vec<PassCost> = renderer
+        .lpv_pass_costs()
+        .into_iter()
+        .chain(render_costs(settings.width, settings.height, renderer.suns().len() as u64))
+        .collect();
+    Ok(Report::new(&frames, &costs, roof))
 }
 
 /// One pass's row: its label, median, p10 and p90 (ms) and its cost when known.

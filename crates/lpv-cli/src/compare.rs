@@ -135,7 +135,16 @@ fn load_mask(ref_dir: &Path, width: u32, height: u32) -> Result<Vec<bool>> {
 
 /// Runs the comparison; prints text or JSON; writes `error_direct.png` and
 /// `error_indirect.png` into `ours_dir`.
-pub fn run(ours_dir: &Path, ref_dir: &Path, json: bool) -> Result<()> {
+/// A rectangle of the image in fractions of its width and height: `x0, y0, x1, y1` (y down).
+pub type Region = [f32; 4];
+
+/// Whether pixel `(x, y)` of a `w` x `h` image lies in `r`.
+pub fn in_region(r: &Region, x: usize, y: usize, w: usize, h: usize) -> bool {
+    let (u, v) = ((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+    u >= r[0] && u < r[2] && v >= r[1] && v < r[3]
+}
+
+pub fn run(ours_dir: &Path, ref_dir: &Path, json: bool, region: Option<Region>) -> Result<()> {
     let mut results: Vec<(&str, Metrics)> = Vec::new();
     let mut columns: Option<(Vec<f64>, Vec<f64>)> = None;
     let mut mask: Option<Vec<bool>> = None;
@@ -182,6 +191,12 @@ pub fn run(ours_dir: &Path, ref_dir: &Path, json: bool) -> Result<()> {
             let unlit: Vec<bool> = ref_direct.iter().zip(&m).map(|(d, &m)| m && luminance(*d) <= 0.0).collect();
             results.push(("indirect_on_lit", metrics_of(&ours, &reference, &lit, ref_name)));
             results.push(("indirect_on_unlit", metrics_of(&ours, &reference, &unlit, ref_name)));
+            if let Some(r) = region {
+                let (w, h) = (rw as usize, rh as usize);
+                let inside: Vec<bool> =
+                    m.iter().enumerate().map(|(i, &m)| m && in_region(&r, i % w, i / w, w, h)).collect();
+                results.push(("indirect_in_region", metrics_of(&ours, &reference, &inside, ref_name)));
+            }
         }
     }
     for (name, w, h, px) in errors {

@@ -61,6 +61,31 @@ struct CompareArgs {
     /// One JSON object on stdout instead of a table.
     #[arg(long)]
     json: bool,
+    /// Also report the indirect light's error inside a rectangle X0,Y0,X1,Y1 of the image, in
+    /// fractions of its width and height from the top left (e.g. 0,0.6,1,1 for the bottom 40 %).
+    #[arg(long, value_parser = parse_region)]
+    region: Option<compare::Region>,
+}
+
+fn parse_region(s: &str) -> Result<compare::Region, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|c| c.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' is not X0,Y0,X1,Y1"))?;
+    match v[..] {
+        [x0, y0, x1, y1]
+            if (0.0..=1.0).contains(&x0)
+                && (0.0..=1.0).contains(&y0)
+                && x0 < x1
+                && y0 < y1
+                && x1 <= 1.0
+                && y1 <= 1.0 =>
+        {
+            Ok([x0, y0, x1, y1])
+        }
+        _ => Err(format!("'{s}' is not X0,Y0,X1,Y1 with 0 <= X0 < X1 <= 1 and 0 <= Y0 < Y1 <= 1")),
+    }
 }
 
 #[derive(clap::Args)]
@@ -99,6 +124,16 @@ struct RenderArgs {
     /// Multiplier of linear radiance before tone mapping; default: log-average luminance to 0.18.
     #[arg(long, allow_hyphen_values = true)]
     exposure: Option<f32>,
+    /// Also write a debug image: `cascades` writes cascades.png, each pixel coloured by the
+    /// cascades that light it (red the finest, then green, blue, yellow, cyan, magenta; mixed
+    /// where two blend), over the image's luminance.
+    #[arg(long, value_enum)]
+    debug: Vec<DebugImage>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum DebugImage {
+    Cascades,
 }
 
 /// How the image and the volume are made: shared by `render` and `stability`.
@@ -157,9 +192,42 @@ pub(crate) struct TechniqueArgs {
     /// such cells that follows the camera, snapped to whole cells.
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     max_cell: f32,
+    /// Nested cascades (1 to 8), each with twice the cell size of the one inside it, around the
+    /// camera; the outermost is fitted to the scene where its cells would be no larger than
+    /// --max-cell times 2^(N-1), and the finest has cells of at most --max-cell.
+    /// `lpv bench` takes a list (1,2,4,6) and times each count in one run.
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    cascades: Vec<u32>,
+    /// Cells inside each inner cascade's border over which the next coarser one takes over.
+    #[arg(long, default_value_t = lpv::Settings::default().cascade_blend_cells, allow_hyphen_values = true)]
+    cascade_blend: f32,
+    /// Each cascade's centre sits this fraction of its half extent ahead of the eye (0 to 0.5).
+    #[arg(long, default_value_t = RenderSettings::default().cascade_view_shift, allow_hyphen_values = true)]
+    cascade_shift: f32,
 }
 
 impl TechniqueArgs {
+    /// The counts of --cascades: one, except for `lpv bench`.
+    pub(crate) fn cascade_counts(&self) -> Result<Vec<u32>> {
+        if self.cascades.is_empty() {
+            bail!("--cascades needs a count (1 to {})", lpv::MAX_CASCADES);
+        }
+        for &c in &self.cascades {
+            if !(1..=lpv::MAX_CASCADES).contains(&c) {
+                bail!("--cascades {c} is out of range (1 to {})", lpv::MAX_CASCADES);
+            }
+        }
+        Ok(self.cascades.clone())
+    }
+
+    /// One count of --cascades, for the commands that render one configuration.
+    fn one_cascade_count(&self, command: &str) -> Result<()> {
+        if self.cascades.len() > 1 {
+            bail!("--cascades takes one count for lpv {command} (a list is for lpv bench)");
+        }
+        Ok(())
+    }
+
     /// The settings, each checked against its range (no GPU needed).
     fn settings(&self, width: u32, height: u32) -> Result<RenderSettings> {
         let base = lpv::Settings::preset(match self.preset {
@@ -191,9 +259,18 @@ impl TechniqueArgs {
             lookup_offset_cells: self.lookup_offset.unwrap_or(base.lookup_offset_cells),
             multiple_bounces: on(self.multiple_bounces, base.multiple_bounces),
             light_shift_cells: self.light_shift.unwrap_or(base.light_shift_cells),
+            cascades: self.cascade_counts()?[0],
+            cascade_blend_cells: self.cascade_blend,
             ..base
         };
-        let settings = RenderSettings { width, height, lpv, max_cell_size: self.max_cell, ..Default::default() };
+        let settings = RenderSettings {
+            width,
+            height,
+            lpv,
+            max_cell_size: self.max_cell,
+            cascade_view_shift: self.cascade_shift,
+            ..Default::default()
+        };
         settings.validate()?;
         Ok(settings)
     }
@@ -244,6 +321,8 @@ fn settings_json(s: &lpv::Settings) -> serde_json::Value {
         "half_precision_propagation": s.half_precision_propagation,
         "propagation_kernel": format!("{:?}", s.propagation_kernel).to_lowercase(),
         "geometry_camera_downsample": s.geometry_camera_downsample,
+        "cascades": s.cascades,
+        "cascade_blend_cells": s.cascade_blend_cells,
     })
 }
 
@@ -455,7 +534,7 @@ fn main() {
             .check()
             .and_then(|_| args.view.load())
             .and_then(|(scene, camera)| export::write(&scene, camera.as_ref(), &args.out)),
-        Command::Compare(args) => compare::run(&args.ours, &args.reference, args.json),
+        Command::Compare(args) => compare::run(&args.ours, &args.reference, args.json, args.region),
         Command::Stability(args) => stability::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::BenchReport(args) => bench::report(&args),
@@ -572,6 +651,7 @@ fn render(args: &RenderArgs) -> Result<()> {
             bail!("--exposure {e} is out of range (a positive number)");
         }
     }
+    args.technique.one_cascade_count("render")?;
     let (settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
     let (scene, camera) = args.view.load()?;
     let stage = progress::Stage::start("building the renderer (pipelines, scene upload)");
@@ -579,7 +659,7 @@ fn render(args: &RenderArgs) -> Result<()> {
     if let Some(cam) = &camera {
         renderer.set_camera(cam)?;
     }
-    let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, 64);
+    let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, bench::MAX_SPANS);
     if timer.is_none() {
         eprintln!("warning: adapter '{}' has no timestamp queries; timings.json holds no pass times", ctx.info.name);
     }
@@ -637,6 +717,14 @@ fn render(args: &RenderArgs) -> Result<()> {
         }
         None => renderer.read_images(&ctx)?,
     };
+    let mut extras = Vec::new();
+    if args.debug.contains(&DebugImage::Cascades) {
+        renderer.set_debug_cascades(true);
+        renderer.render(&ctx, None)?;
+        let weights = renderer.read_images(&ctx)?.indirect;
+        renderer.set_debug_cascades(false);
+        extras.push(("cascades.png", cascade_image(&weights, &images.final_rgba8)));
+    }
     let passes: BTreeMap<String, f64> = samples.into_iter().map(|(k, mut v)| (k, median(&mut v))).collect();
     let timing = if args.frames == 1 {
         "one frame, the first: its times include one-off work (light maps drawn, shaders compiled on first use)"
@@ -661,12 +749,17 @@ fn render(args: &RenderArgs) -> Result<()> {
             "cell_size": renderer.placement().cell_size,
             "resolution": renderer.placement().resolution,
         },
+        "cascades": renderer.placements().iter().map(|p| serde_json::json!({
+            "origin": p.origin.to_array(),
+            "cell_size": p.cell_size,
+            "resolution": p.resolution,
+        })).collect::<Vec<_>>(),
         "indirect_mean_luminance": images.indirect.iter().map(|c| lpv_render::luminance(*c) as f64).sum::<f64>()
             / images.indirect.len().max(1) as f64,
         "lpv_bytes": renderer.lpv_bytes(),
         "texture_bytes": renderer.texture_bytes(),
     });
-    output::write_all(&args.out, &images, &timings)?;
+    output::write_all(&args.out, &images, &timings, &extras)?;
     stage.done();
     let frame = passes
         .get("frame")
@@ -675,8 +768,24 @@ fn render(args: &RenderArgs) -> Result<()> {
             n => format!(", frame {f:.2} ms (median of {n} on {})", ctx.info.name),
         })
         .unwrap_or_default();
-    println!("wrote {}/final.png, direct.exr, indirect.exr, timings.json{frame}", args.out.display());
+    let extra: String = extras.iter().map(|(n, _)| format!(", {n}")).collect();
+    println!("wrote {}/final.png, direct.exr, indirect.exr, timings.json{extra}{frame}", args.out.display());
     Ok(())
+}
+
+/// The debug cascades' weights (linear, in the palette's colours) over the final image's
+/// luminance, as RGBA8.
+fn cascade_image(weights: &[[f32; 3]], final_rgba8: &[u8]) -> Vec<u8> {
+    weights
+        .iter()
+        .zip(final_rgba8.chunks_exact(4))
+        .flat_map(|(w, px)| {
+            let y = (0.2126 * px[0] as f32 + 0.7152 * px[1] as f32 + 0.0722 * px[2] as f32) / 255.0;
+            let shade = 0.35 + 0.65 * y;
+            let c = |v: f32| (v.clamp(0.0, 1.0) * shade * 255.0).round() as u8;
+            [c(w[0]), c(w[1]), c(w[2]), 255]
+        })
+        .collect()
 }
 
 /// `lpv.propagate` -> `propagate`, `render.gbuffer` -> `gbuffer`.

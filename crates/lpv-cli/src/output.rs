@@ -6,9 +6,16 @@ use anyhow::{Context, Result};
 use lpv_render::FrameImages;
 use std::path::{Path, PathBuf};
 
-pub fn write_all(dir: &Path, images: &FrameImages, timings: &serde_json::Value) -> Result<()> {
+/// `extras`: more PNG images (name, RGBA8 of the frame's size), written with the rest.
+pub fn write_all(
+    dir: &Path,
+    images: &FrameImages,
+    timings: &serde_json::Value,
+    extras: &[(&str, Vec<u8>)],
+) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder '{}'", dir.display()))?;
-    let names = ["final.png", "direct.exr", "indirect.exr", "timings.json"];
+    let mut names = vec!["final.png", "direct.exr", "indirect.exr", "timings.json"];
+    names.extend(extras.iter().map(|(n, _)| *n));
     let tmp: Vec<PathBuf> = names.iter().map(|n| dir.join(format!(".{n}.partial"))).collect();
     let result = (|| -> Result<()> {
         let (w, h) = (images.width, images.height);
@@ -25,6 +32,10 @@ pub fn write_all(dir: &Path, images: &FrameImages, timings: &serde_json::Value) 
         write_exr(&tmp[2], w, h, &images.indirect)?;
         std::fs::write(&tmp[3], serde_json::to_string_pretty(timings)? + "\n")
             .with_context(|| format!("cannot write {}", tmp[3].display()))?;
+        for ((_, rgba), t) in extras.iter().zip(&tmp[4..]) {
+            image::save_buffer_with_format(t, rgba, w, h, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
+                .with_context(|| format!("cannot write {}", t.display()))?;
+        }
         for (t, n) in tmp.iter().zip(names) {
             std::fs::rename(t, dir.join(n)).with_context(|| format!("cannot move {} into place", t.display()))?;
         }

@@ -57,6 +57,7 @@ struct Runs {
 }
 
 fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::RenderSettings, String)> {
+    args.technique.one_cascade_count("stability")?;
     let (mut settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
     settings.stabilize = stabilize;
     let (scene, camera) = args.view.load()?;

@@ -152,3 +152,31 @@ fn report_divides_old_by_new_medians_over_rounds() {
     assert!(err.trim_end().lines().count() == 1 && err.contains("nosuch.json"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `--cascades 1,2`: both counts timed in one run, the cascade table printed, each count's passes
+/// in the JSON; two cascades run every technique pass and more propagation work than one.
+#[test]
+fn bench_times_each_cascade_count_in_one_run() {
+    let dir = temp_dir("cascades");
+    let json = dir.join("bench.json");
+    let out = lpv()
+        .args(["bench", "cornell", "--cascades", "1,2", "--frames", "2", "--width", "64", "--height", "36", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "lpv bench failed: {}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("| pass (median ms) | 1 | 2 |"), "no cascade table:\n{stdout}");
+    let v = read_json(&json);
+    let runs = v["cascades"].as_array().expect("a cascades array");
+    assert_eq!(runs.len(), 2);
+    for (run, count) in runs.iter().zip([1, 2]) {
+        assert_eq!(run["cascades"], count);
+        for key in ["inject", "propagate", "apply", "geometry_resolve"] {
+            let ms = run["passes"][key]["median_ms"].as_f64().unwrap_or(f64::NAN);
+            assert!(ms.is_finite() && ms >= 0.0, "{count} cascade(s): {key} {ms}");
+        }
+    }
+    let flops = |i: usize| runs[i]["passes"]["propagate"]["flops"].as_u64().unwrap();
+    assert!(flops(1) >= 3 * flops(0) - 1, "two cascades' propagation counts {} against {}", flops(1), flops(0));
+}

@@ -230,6 +230,11 @@ fn settings_are_refused_before_the_scene_loads() {
         (&["--multiple-bounces", "on"], "need the propagation transport"),
         (&["--sweep-bins", "3"], "sweep bins 3 per cube-face side"),
         (&["--lookup-offset", "5"], "lookup offset 5 cells"),
+        (&["--cascades", "0"], "--cascades 0 is out of range (1 to 8)"),
+        (&["--cascades", "9"], "--cascades 9 is out of range (1 to 8)"),
+        (&["--cascades", "2,3"], "--cascades takes one count for lpv render"),
+        (&["--cascades", "3", "--cascade-blend", "20"], "cascade blend band 20 cells is out of range"),
+        (&["--cascade-shift", "0.9"], "cascade view shift 0.9 is out of range"),
         (&["--frames", "0"], "--frames 0"),
         (&["--eye", "0,0,1", "--target", "0,0,1"], "same point"),
         (&["--eye", "0,0,1", "--target", "0,0,0", "--fov", "180"], "--fov 180 is out of range"),
@@ -427,4 +432,41 @@ fn stability_reports_flicker_snapped_and_unsnapped() {
         let err = String::from_utf8_lossy(&r.stderr);
         assert_eq!(err.trim().lines().count(), 1, "{bad:?}: {err}");
     }
+}
+
+/// `--debug cascades` writes cascades.png beside the other files: with three cascades, pixels of
+/// the finest (red), of the next (green) and of the outermost (blue) all appear; timings.json
+/// lists the three nested placements.
+#[test]
+fn debug_cascades_colours_each_pixel_by_its_cascade() {
+    let out = temp_dir("debug-cascades");
+    let r = lpv()
+        .args(["render", "atrium", "--camera", "1", "--cascades", "3", "--debug", "cascades"])
+        .args(["--width", "160", "--height", "90", "--frames", "1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "render failed: {}", String::from_utf8_lossy(&r.stderr));
+    assert!(String::from_utf8_lossy(&r.stdout).contains("cascades.png"));
+    let img = image::open(out.join("cascades.png")).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (160, 90));
+    let mut dominant = [0usize; 3];
+    for p in img.pixels() {
+        let c = p.0;
+        let max = *c.iter().max().unwrap();
+        if max > 40 {
+            let i = c.iter().position(|&v| v == max).unwrap();
+            if c.iter().filter(|&&v| v as u32 * 2 > max as u32).count() == 1 {
+                dominant[i] += 1;
+            }
+        }
+    }
+    assert!(dominant.iter().all(|&n| n > 100), "pixels per cascade colour (r, g, b): {dominant:?}");
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("timings.json")).unwrap()).unwrap();
+    let levels = t["cascades"].as_array().unwrap();
+    assert_eq!(levels.len(), 3);
+    let cell = |i: usize| levels[i]["cell_size"].as_f64().unwrap();
+    assert!((cell(1) - 2.0 * cell(0)).abs() < 1e-6 && (cell(2) - 2.0 * cell(1)).abs() < 1e-6);
+    assert_eq!(t["settings"]["cascades"], 3);
 }

@@ -17,9 +17,10 @@ pub mod views;
 pub use composite::aces_fitted;
 
 use glam::{Mat4, Vec3};
+use lpv::cascade::PlaceInputs;
 use lpv::context::{ContextError, GpuContext};
 use lpv::timing::GpuTimer;
-use lpv::{FrameParams, GBufferInputs, GridPlacement, Lpv, LpvBindings, LpvError, RsmFrame, RsmInputs};
+use lpv::{CascadeBindings, CascadeFrame, Cascades, GBufferInputs, GridPlacement, Lpv, LpvError, RsmFrame, RsmInputs};
 use lpv_scene::{Camera, Light, Scene};
 
 /// Everything the renderer can be asked to do differently.
@@ -50,6 +51,11 @@ pub struct RenderSettings {
     /// that follows a point moves in whole cells. On (default): the injected light stays put
     /// while the volume moves by less than a cell; off: every sub-cell move resamples it.
     pub stabilize: bool,
+    /// With cascades (`lpv.cascades`), each cascade's centre sits this fraction of its half
+    /// extent ahead of the eye along the view direction (0 to 0.5, where the finer cascades
+    /// still nest), before it is kept inside the scene ([`lpv::cascade::place`]). Default 0:
+    /// centred on the eye (measured, docs/results.md "Cascades").
+    pub cascade_view_shift: f32,
 }
 
 impl Default for RenderSettings {
@@ -63,6 +69,7 @@ impl Default for RenderSettings {
             grid_margin_cells: 0.0,
             max_cell_size: 1.0,
             stabilize: true,
+            cascade_view_shift: 0.0,
         }
     }
 }
@@ -78,6 +85,9 @@ impl RenderSettings {
         }
         if !(self.grid_margin_cells.is_finite() && self.grid_margin_cells >= 0.0) {
             return Err(RenderError::Margin(self.grid_margin_cells));
+        }
+        if !(0.0..=0.5).contains(&self.cascade_view_shift) {
+            return Err(RenderError::ViewShift(self.cascade_view_shift));
         }
         Ok(())
     }
@@ -127,6 +137,8 @@ pub enum RenderError {
     CellSize(f32),
     #[error("grid margin {0} cells is out of range (a finite number, at least 0)")]
     Margin(f32),
+    #[error("cascade view shift {0} is out of range (0 to 0.5 of a cascade's half extent)")]
+    ViewShift(f32),
     #[error("scene '{0}' has no geometry")]
     EmptyScene(String),
     #[error("volume centre {0} is not finite")]
@@ -162,21 +174,26 @@ pub struct Renderer {
     bounds: (Vec3, Vec3),
     suns: Vec<Sun>,
     shadow: shadow::ShadowMaps,
-    /// One RSM per sun; all inject into the one volume.
-    rsms: Vec<mesh::SurfacePass>,
+    /// Per cascade, one RSM per sun covering the cascade's volume; each cascade's RSMs inject
+    /// into it alone.
+    rsms: Vec<Vec<mesh::SurfacePass>>,
     gbuffer: mesh::SurfacePass,
-    lpv: Lpv,
-    lpv_bindings: LpvBindings,
+    lpv: Cascades,
+    lpv_bindings: CascadeBindings,
     direct: direct::DirectPass,
     composite: composite::CompositePass,
-    placement: GridPlacement,
+    /// One per cascade, finest first.
+    placements: Vec<GridPlacement>,
+    /// Write each pixel's cascade weights in colour instead of the indirect light.
+    debug_cascades: bool,
     clip_from_world: Mat4,
     eye: Vec3,
     exposure: f32,
     /// Per sun, the view its shadow-map layer and its RSM were last drawn with; `None` until
     /// drawn (or after a failed frame). A view bitwise equal to the new one skips the pass.
     drawn_shadow: Vec<Option<mesh::ViewUniforms>>,
-    drawn_rsm: Vec<Option<mesh::ViewUniforms>>,
+    /// Per cascade, per sun.
+    drawn_rsm: Vec<Vec<Option<mesh::ViewUniforms>>>,
     last_passes: Vec<&'static str>,
 }
 
@@ -211,18 +228,19 @@ impl Renderer {
         let punctuals: Vec<direct::GpuPunctual> =
             scene.lights.iter().filter_map(direct::GpuPunctual::from_light).collect();
         settings.check_limits(device, suns.len())?;
-        // Set properly with the camera (set_camera).
-        let placement =
-            GridPlacement::fit_bounds(bounds.0, bounds.1, settings.lpv.grid_resolution, settings.grid_margin_cells);
-
-        let lpv = Lpv::new(device, &settings.lpv, settings.rsm_size, w, h)?;
+        let lpv = Cascades::new(device, &settings.lpv, settings.rsm_size, w, h)?;
         let gpu_scene = mesh::GpuScene::new(device, &ctx.queue, scene);
         let shadow = shadow::ShadowMaps::new(device, &gpu_scene, settings.shadow_size, suns.len() as u32);
-        let rsms: Vec<mesh::SurfacePass> =
-            suns.iter().map(|_| rsm::rsm_pass(device, &gpu_scene, settings.rsm_size)).collect();
+        let rsms: Vec<Vec<mesh::SurfacePass>> = (0..settings.lpv.cascades)
+            .map(|_| suns.iter().map(|_| rsm::rsm_pass(device, &gpu_scene, settings.rsm_size)).collect())
+            .collect();
         let gbuffer = gbuffer::gbuffer_pass(device, &gpu_scene, w, h);
-        let rsm_inputs: Vec<RsmInputs> =
-            rsms.iter().map(|r| RsmInputs { depth: &r.depth.1, normal: &r.normal.1, flux: &r.color.1 }).collect();
+        let rsm_inputs: Vec<Vec<RsmInputs>> = rsms
+            .iter()
+            .map(|level| {
+                level.iter().map(|r| RsmInputs { depth: &r.depth.1, normal: &r.normal.1, flux: &r.color.1 }).collect()
+            })
+            .collect();
         let lpv_bindings = lpv.bind(
             device,
             &rsm_inputs,
@@ -241,7 +259,7 @@ impl Renderer {
             suns.len(),
             &punctuals,
         );
-        let composite = composite::CompositePass::new(device, w, h, &direct.output_view, lpv.outputs().indirect);
+        let composite = composite::CompositePass::new(device, w, h, &direct.output_view, lpv.indirect());
         ctx.check()?;
         let mut r = Self {
             settings: settings.clone(),
@@ -255,7 +273,8 @@ impl Renderer {
             lpv_bindings,
             direct,
             composite,
-            placement,
+            placements: Vec::new(),
+            debug_cascades: false,
             clip_from_world: Mat4::IDENTITY,
             eye: Vec3::ZERO,
             exposure: 1.0,
@@ -272,8 +291,20 @@ impl Renderer {
         &self.settings
     }
 
+    /// The finest cascade's placement (the volume's, with one cascade).
     pub fn placement(&self) -> GridPlacement {
-        self.placement
+        self.placements[0]
+    }
+
+    /// Every cascade's placement, finest first.
+    pub fn placements(&self) -> &[GridPlacement] {
+        &self.placements
+    }
+
+    /// On: the next frames' indirect image shows each pixel's cascade weights in the colours of
+    /// [`lpv::cascade::DEBUG_PALETTE`] (red the finest) instead of light.
+    pub fn set_debug_cascades(&mut self, on: bool) {
+        self.debug_cascades = on;
     }
 
     pub fn set_camera(&mut self, camera: &Camera) -> Result<(), RenderError> {
@@ -300,27 +331,27 @@ impl Renderer {
         let (lo, hi) = self.bounds;
         let n = self.settings.lpv.grid_resolution;
         let fitted = GridPlacement::fit_bounds(lo, hi, n, self.settings.grid_margin_cells);
-        self.placement = if fitted.cell_size > self.settings.max_cell_size {
-            self.following(camera.eye, self.settings.max_cell_size)
-        } else {
-            fitted
-        };
+        // The outermost cascade: the volume fitted to the scene where its cells are small
+        // enough; else cells that make the finest cascade's max_cell_size.
+        let levels = self.settings.lpv.cascades;
+        let outer_cell = fitted.cell_size.min(self.settings.max_cell_size * (1u32 << (levels - 1)) as f32);
+        self.placements = lpv::cascade::place(&PlaceInputs {
+            eye: camera.eye,
+            forward: camera.target - camera.eye,
+            scene: (lo, hi),
+            resolution: n,
+            count: levels,
+            outer_cell,
+            view_shift: self.settings.cascade_view_shift,
+            inner_margin_cells: (lpv::reference::cascade::BORDER_CELLS as f32) + self.settings.lpv.cascade_blend_cells,
+            snap: self.settings.stabilize,
+        });
         Ok(())
     }
 
-    /// A volume of `cell_size` cells centred on `centre`: snapped to whole cells when
-    /// stabilizing, exactly centred otherwise.
-    fn following(&self, centre: Vec3, cell_size: f32) -> GridPlacement {
-        let n = self.settings.lpv.grid_resolution;
-        if self.settings.stabilize {
-            GridPlacement::centred_snapped(centre, cell_size, n)
-        } else {
-            GridPlacement { origin: centre - Vec3::splat(0.5 * cell_size * n as f32), cell_size, resolution: n }
-        }
-    }
-
-    /// Make the volume follow `centre` with cells of `cell_size` (m) until the next
-    /// [`Renderer::set_camera`], which places it again.
+    /// Make the volume (the cascades, the finest of `cell_size`) follow `centre` (m) until the
+    /// next [`Renderer::set_camera`], which places it again: snapped to whole cells when
+    /// stabilizing, exactly centred otherwise, wherever the scene is.
     pub fn set_volume_centre(&mut self, centre: Vec3, cell_size: f32) -> Result<(), RenderError> {
         if !(cell_size.is_finite() && cell_size > 0.0) {
             return Err(RenderError::CellSize(cell_size));
@@ -328,7 +359,19 @@ impl Renderer {
         if !centre.is_finite() {
             return Err(RenderError::VolumeCentre(centre));
         }
-        self.placement = self.following(centre, cell_size);
+        let levels = self.settings.lpv.cascades;
+        let far = Vec3::splat(1e9);
+        self.placements = lpv::cascade::place(&PlaceInputs {
+            eye: centre,
+            forward: Vec3::X,
+            scene: (centre - far, centre + far),
+            resolution: self.settings.lpv.grid_resolution,
+            count: levels,
+            outer_cell: cell_size * (1u32 << (levels - 1)) as f32,
+            view_shift: 0.0,
+            inner_margin_cells: 0.0,
+            snap: self.settings.stabilize,
+        });
         Ok(())
     }
 
@@ -384,7 +427,7 @@ impl Renderer {
     /// them, for instance).
     pub fn invalidate_light_maps(&mut self) {
         self.drawn_shadow = vec![None; self.suns.len()];
-        self.drawn_rsm = vec![None; self.suns.len()];
+        self.drawn_rsm = vec![vec![None; self.suns.len()]; self.placements.len().max(self.rsms.len())];
     }
 
     /// Encode and submit one frame; with `timer`, every pass it encodes is timed.
@@ -401,45 +444,53 @@ impl Renderer {
         let (queue, device) = (&ctx.queue, &ctx.device);
         let (lo, hi) = self.bounds;
         let scene_corners = views::corners(lo, hi);
-        // The RSM covers the geometry volume too, whose outer cells reach half a cell beyond
-        // the light volume (VPLs out there are dropped by injection).
-        let half = glam::Vec3::splat(0.5 * self.placement.cell_size);
-        let rsm_corners = views::corners(self.placement.origin - half, self.placement.max() + half);
-        let casters: Vec<Vec3> = scene_corners.iter().chain(&rsm_corners).copied().collect();
-        let mut rsm_frames = Vec::with_capacity(self.suns.len());
+        let snap = self.settings.stabilize.then_some(self.settings.rsm_size / self.settings.lpv.injection_resolution);
+        // Per cascade, per sun: the RSM covers the cascade's geometry volume too, whose outer
+        // cells reach half a cell beyond the light volume (VPLs out there are dropped by
+        // injection).
+        let mut rsm_frames: Vec<Vec<RsmFrame>> = Vec::with_capacity(self.placements.len());
+        let mut rsm_uniforms: Vec<Vec<Option<mesh::ViewUniforms>>> = Vec::with_capacity(self.placements.len());
+        for (c, placement) in self.placements.iter().enumerate() {
+            let half = glam::Vec3::splat(0.5 * placement.cell_size);
+            let rsm_corners = views::corners(placement.origin - half, placement.max() + half);
+            let casters: Vec<Vec3> = scene_corners.iter().chain(&rsm_corners).copied().collect();
+            let (mut frames, mut uniforms) = (Vec::new(), Vec::new());
+            for (i, sun) in self.suns.iter().enumerate() {
+                let rsm_view =
+                    views::fit_light_view_snapped(sun.direction, &rsm_corners, &casters, self.settings.rsm_size, snap);
+                let towards = -sun.direction;
+                let rsm_u = mesh::ViewUniforms::orthographic(rsm_view.clip_from_world, towards, sun.irradiance);
+                if redraw(&self.drawn_rsm[c][i], &rsm_u) {
+                    queue.write_buffer(&self.rsms[c][i].view.buffer, 0, bytemuck::bytes_of(&rsm_u));
+                    uniforms.push(Some(rsm_u));
+                } else {
+                    uniforms.push(None);
+                }
+                frames.push(RsmFrame {
+                    world_from_light_clip: rsm_view.clip_from_world.inverse(),
+                    flux_scale: rsm_view.texel_area,
+                    light: towards.extend(0.0),
+                    irradiance: sun.irradiance,
+                });
+            }
+            rsm_frames.push(frames);
+            rsm_uniforms.push(uniforms);
+        }
         let mut gpu_suns = Vec::with_capacity(self.suns.len());
         let mut shadow_uniforms = Vec::with_capacity(self.suns.len());
-        let mut rsm_uniforms = Vec::with_capacity(self.suns.len());
         for (i, sun) in self.suns.iter().enumerate() {
             // The whole scene: independent of the camera, so it is drawn again only when the sun
             // turns.
             let shadow_view =
                 views::fit_light_view(sun.direction, &scene_corners, &scene_corners, self.settings.shadow_size);
-            let snap =
-                self.settings.stabilize.then_some(self.settings.rsm_size / self.settings.lpv.injection_resolution);
-            let rsm_view =
-                views::fit_light_view_snapped(sun.direction, &rsm_corners, &casters, self.settings.rsm_size, snap);
-            let towards = -sun.direction;
-            let shadow_u = mesh::ViewUniforms::orthographic(shadow_view.clip_from_world, towards, sun.irradiance);
+            let shadow_u =
+                mesh::ViewUniforms::orthographic(shadow_view.clip_from_world, -sun.direction, sun.irradiance);
             if redraw(&self.drawn_shadow[i], &shadow_u) {
                 queue.write_buffer(&self.shadow.views[i].buffer, 0, bytemuck::bytes_of(&shadow_u));
                 shadow_uniforms.push(Some(shadow_u));
             } else {
                 shadow_uniforms.push(None);
             }
-            let rsm_u = mesh::ViewUniforms::orthographic(rsm_view.clip_from_world, towards, sun.irradiance);
-            if redraw(&self.drawn_rsm[i], &rsm_u) {
-                queue.write_buffer(&self.rsms[i].view.buffer, 0, bytemuck::bytes_of(&rsm_u));
-                rsm_uniforms.push(Some(rsm_u));
-            } else {
-                rsm_uniforms.push(None);
-            }
-            rsm_frames.push(RsmFrame {
-                world_from_light_clip: rsm_view.clip_from_world.inverse(),
-                flux_scale: rsm_view.texel_area,
-                light: towards.extend(0.0),
-                irradiance: sun.irradiance,
-            });
             gpu_suns.push(direct::GpuSun::new(
                 shadow_view.clip_from_world,
                 sun.direction,
@@ -457,7 +508,12 @@ impl Renderer {
         self.lpv.prepare(
             queue,
             &self.lpv_bindings,
-            &FrameParams { placement: self.placement, rsms: &rsm_frames, world_from_clip },
+            &CascadeFrame {
+                placements: &self.placements,
+                rsms: &rsm_frames,
+                world_from_clip,
+                debug: self.debug_cascades,
+            },
         )?;
         self.direct.prepare(queue, world_from_clip, &gpu_suns);
         self.composite.prepare(queue, self.exposure);
@@ -467,15 +523,19 @@ impl Renderer {
         }
         let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("render.frame") });
         let [l_shadow, l_rsm, l_gbuffer, l_direct, l_composite] = Self::PASSES;
-        let mut passes = Vec::with_capacity(2 * self.suns.len() + 3);
-        for i in 0..self.suns.len() {
-            if shadow_uniforms[i].is_some() {
+        let mut passes = Vec::with_capacity((1 + self.placements.len()) * self.suns.len() + 3);
+        for (i, drawn) in shadow_uniforms.iter().enumerate() {
+            if drawn.is_some() {
                 self.shadow.encode(&mut enc, &self.scene, i, timer.as_deref_mut().and_then(|t| t.render(l_shadow)));
                 passes.push(l_shadow);
             }
-            if rsm_uniforms[i].is_some() {
-                self.rsms[i].encode(&mut enc, &self.scene, timer.as_deref_mut().and_then(|t| t.render(l_rsm)));
-                passes.push(l_rsm);
+        }
+        for (c, level) in rsm_uniforms.iter().enumerate() {
+            for (i, drawn) in level.iter().enumerate() {
+                if drawn.is_some() {
+                    self.rsms[c][i].encode(&mut enc, &self.scene, timer.as_deref_mut().and_then(|t| t.render(l_rsm)));
+                    passes.push(l_rsm);
+                }
             }
         }
         passes.extend([l_gbuffer, l_direct, l_composite]);
@@ -491,8 +551,10 @@ impl Renderer {
         for (drawn, new) in self.drawn_shadow.iter_mut().zip(shadow_uniforms) {
             *drawn = new.or(*drawn);
         }
-        for (drawn, new) in self.drawn_rsm.iter_mut().zip(rsm_uniforms) {
-            *drawn = new.or(*drawn);
+        for (level, new) in self.drawn_rsm.iter_mut().zip(rsm_uniforms) {
+            for (drawn, new) in level.iter_mut().zip(new) {
+                *drawn = new.or(*drawn);
+            }
         }
         self.last_passes = passes;
         Ok(())

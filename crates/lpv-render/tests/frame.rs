@@ -312,7 +312,7 @@ fn normal_maps_tilt_the_shading_normal() {
 }
 
 #[test]
-fn a_scene_larger_than_the_volume_gets_a_camera_centred_snapped_volume() {
+fn a_scene_larger_than_the_volume_gets_a_snapped_volume_as_near_the_eye_as_the_scene_allows() {
     let ctx = gpu();
     let scene = Scene::builtin("cornell").unwrap();
     let fitted = Renderer::new(&ctx, &scene, &small()).unwrap().placement();
@@ -322,7 +322,12 @@ fn a_scene_larger_than_the_volume_gets_a_camera_centred_snapped_volume() {
     let p = r.placement();
     let eye = scene.cameras[0].as_ref().unwrap().eye;
     assert_eq!(p.cell_size, 0.01);
-    assert!((p.centre() - eye).abs().max_element() <= 0.0051, "volume centre {} far from the eye {eye}", p.centre());
+    // Centred on the eye, then kept inside the scene's bounds (the camera may stand outside).
+    let (lo, hi) = scene.bounds().unwrap();
+    let half = 0.5 * p.extent();
+    let want = eye.clamp(lo + half, hi - half);
+    assert!((p.centre() - want).abs().max_element() <= 0.0051, "volume centre {} far from {want}", p.centre());
+    assert!(p.origin.cmpge(lo - 1e-4).all() && p.max().cmple(hi + 1e-4).all(), "volume {p:?} leaves the scene");
     let k = p.origin / 0.01;
     assert!((k - k.round()).abs().max_element() < 1e-2, "origin {} is not on the cell lattice", p.origin);
     r.render(&ctx, None).unwrap();
@@ -417,4 +422,134 @@ fn light_maps_are_drawn_again_only_when_their_view_changes() {
     // On request everything is drawn again.
     r.invalidate_light_maps();
     assert_eq!(frame(&mut r).0, Renderer::PASSES);
+}
+
+/// A sunlit floor, 24 m wide and 30 m deep, and a wall across it at z = 0, 6 m from the floor's
+/// end: a scene larger than the inner of two cascades, seen from a camera that looks along the
+/// wall so that the inner cascade's border crosses it. (The wall stands inside the scene: on the
+/// scene's bounds it would also lie on the outer cascade's face, where that cascade reads it
+/// 15 % brighter than the inner one does, docs/results.md "Cascades".)
+fn seam_scene() -> Scene {
+    let mut mesh = lpv_scene::Mesh::new("floor_and_wall", 0);
+    lpv_scene::push_box(&mut mesh, Vec3::new(-12.0, -0.2, -6.0), Vec3::new(12.0, 0.0, 24.0));
+    lpv_scene::push_box(&mut mesh, Vec3::new(-12.0, 0.0, -0.2), Vec3::new(12.0, 8.0, 0.0));
+    let e = 50f32.to_radians();
+    Scene {
+        name: "seam".into(),
+        meshes: vec![mesh],
+        materials: vec![lpv_scene::Material::diffuse("white", Vec3::splat(0.7), true)],
+        cameras: vec![Some(lpv_scene::Camera {
+            name: "along_the_wall".into(),
+            eye: Vec3::new(0.0, 2.0, 4.5),
+            target: Vec3::new(7.0, 2.5, 0.0),
+            up: Vec3::Y,
+            yfov: 60f32.to_radians(),
+            znear: 0.05,
+            zfar: 100.0,
+        })],
+        lights: vec![lpv_scene::Light::Directional {
+            name: "sun".into(),
+            direction: -Vec3::new(0.3, e.sin(), e.cos()).normalize(),
+            irradiance: Vec3::splat(10.0),
+        }],
+        textures: vec![],
+    }
+}
+
+/// Across the inner cascade's border on the wall, row by row: the change of the indirect
+/// luminance across the blend band (from the last pixel the coarse cascade lights alone to the
+/// first the fine one lights alone) is no larger than the luminance's variation within two cells
+/// on either side (two fine cells inside, two coarse cells outside; the band is two fine cells
+/// wide, so in pixels those are one and two band widths).
+#[test]
+fn no_seam_where_a_cascade_ends_on_a_lit_wall() {
+    let ctx = gpu();
+    let scene = seam_scene();
+    let settings = RenderSettings {
+        width: 320,
+        height: 180,
+        lpv: lpv::Settings { cascades: 2, ..Default::default() },
+        ..Default::default()
+    };
+    let mut r = Renderer::new(&ctx, &scene, &settings).unwrap();
+    let [fine, coarse] = [r.placements()[0], r.placements()[1]];
+    assert_eq!(coarse.cell_size, 2.0 * fine.cell_size);
+    r.render(&ctx, None).unwrap();
+    let light = r.read_images(&ctx).unwrap().indirect;
+    r.set_debug_cascades(true);
+    r.render(&ctx, None).unwrap();
+    let weights = r.read_images(&ctx).unwrap().indirect;
+    let (w, h) = (settings.width as usize, settings.height as usize);
+    let (mut steps, mut variations, mut rows) = (0.0f64, 0.0f64, 0);
+    for y in h / 4..h / 2 {
+        let row = |x: usize| y * w + x;
+        // The debug image's red channel is the fine cascade's weight; the band is where it is
+        // strictly between 0 and 1.
+        let w0: Vec<f32> = (0..w).map(|x| weights[row(x)][0]).collect();
+        let band: Vec<usize> = (0..w).filter(|&x| w0[x] > 0.0 && w0[x] < 1.0).collect();
+        let (Some(&b0), Some(&b1)) = (band.first(), band.last()) else { continue };
+        let width = b1 - b0 + 1;
+        // The fine side must be on one side: weight 1 just past one end, 0 past the other.
+        let (inside, outside): (Vec<usize>, Vec<usize>) = if b0 > 0 && w0[b0 - 1] >= 1.0 {
+            ((b0.saturating_sub(width)..b0).collect(), (b1 + 1..(b1 + 1 + 2 * width).min(w)).collect())
+        } else if b1 + 1 < w && w0[b1 + 1] >= 1.0 {
+            ((b1 + 1..(b1 + 1 + width).min(w)).collect(), (b0.saturating_sub(2 * width)..b0).collect())
+        } else {
+            continue;
+        };
+        if inside.len() < width || outside.len() < 2 * width || width < 3 {
+            continue;
+        }
+        let lum = |x: usize| luminance(light[row(x)]) as f64;
+        let range = |xs: &[usize]| {
+            let v: Vec<f64> = xs.iter().map(|&x| lum(x)).collect();
+            v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+        };
+        let edge_in = if inside[0] < b0 { *inside.last().unwrap() } else { inside[0] };
+        let edge_out = if outside[0] < b0 { *outside.last().unwrap() } else { outside[0] };
+        steps += (lum(edge_in) - lum(edge_out)).abs();
+        variations += range(&inside).max(range(&outside));
+        rows += 1;
+    }
+    assert!(rows >= 20, "the cascade border crosses the wall in only {rows} rows: the test checks too little");
+    println!("{rows} rows: mean step {:.5}, mean variation {:.5}", steps / rows as f64, variations / rows as f64);
+    assert!(
+        steps <= variations,
+        "the step across the border ({steps:.4}) exceeds the variation beside it ({variations:.4})"
+    );
+}
+
+/// A camera 20 m outside a scene larger than the volume (cells capped at 0.5 m where the 30 m
+/// scene would need 0.94 m): a volume centred on the eye held no geometry at all. The cascades
+/// are kept inside the scene, so the view still gets bounce light, with one cascade and with
+/// three.
+#[test]
+fn an_exterior_view_of_a_large_scene_gets_bounce_light() {
+    let ctx = gpu();
+    let scene = seam_scene();
+    let (lo, hi) = scene.bounds().unwrap();
+    let camera = lpv_scene::Camera {
+        name: "outside".into(),
+        eye: Vec3::new(0.0, 4.0, 44.0),
+        target: Vec3::new(0.0, 2.0, 0.0),
+        ..scene.cameras[0].clone().unwrap()
+    };
+    assert!(camera.eye.z > hi.z + 16.0, "the camera must stand well outside the scene");
+    for cascades in [1, 3] {
+        let settings =
+            RenderSettings { max_cell_size: 0.5, lpv: lpv::Settings { cascades, ..Default::default() }, ..small() };
+        let mut r = Renderer::new(&ctx, &scene, &settings).unwrap();
+        r.set_camera(&camera).unwrap();
+        let finest = r.placement();
+        assert!(finest.cell_size <= 0.5, "finest cells {} m", finest.cell_size);
+        assert!(finest.max().z <= hi.z + 2.0, "the finest cascade follows the eye out of the scene: {finest:?}");
+        for p in r.placements() {
+            let overlap = p.max().min(hi) - p.origin.max(lo);
+            assert!(overlap.min_element() > 0.0, "cascade {p:?} lies outside the scene");
+        }
+        r.render(&ctx, None).unwrap();
+        let img = r.read_images(&ctx).unwrap();
+        let mean = img.indirect.iter().map(|c| luminance(*c) as f64).sum::<f64>() / img.indirect.len() as f64;
+        assert!(mean > 1e-3, "{cascades} cascade(s): no bounce light from outside the scene ({mean})");
+    }
 }
