@@ -62,6 +62,16 @@ fn cornell_sun_matches_the_path_tracer() {
 
 /// Renders `args` at the reference's size and returns `lpv compare --json` against `reference`.
 fn render_and_compare(name: &str, args: &[&str], reference: &std::path::Path) -> serde_json::Value {
+    render_and_compare_region(name, args, reference, "0,0,1,1")
+}
+
+/// [`render_and_compare`] with `lpv compare --region REGION` (`indirect_in_region`).
+fn render_and_compare_region(
+    name: &str,
+    args: &[&str],
+    reference: &std::path::Path,
+    region: &str,
+) -> serde_json::Value {
     let meta: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(reference.join("meta.json")).unwrap()).unwrap();
     let (w, h) = (meta["width"].to_string(), meta["height"].to_string());
@@ -76,7 +86,13 @@ fn render_and_compare(name: &str, args: &[&str], reference: &std::path::Path) ->
         .output()
         .unwrap();
     assert!(r.status.success(), "render failed: {}", String::from_utf8_lossy(&r.stderr));
-    let c = Command::new(lpv).arg("compare").arg(&out).arg(reference).arg("--json").output().unwrap();
+    let c = Command::new(lpv)
+        .arg("compare")
+        .arg(&out)
+        .arg(reference)
+        .args(["--json", "--region", region])
+        .output()
+        .unwrap();
     assert!(c.status.success(), "compare failed: {}", String::from_utf8_lossy(&c.stderr));
     std::fs::remove_dir_all(&out).ok();
     serde_json::from_slice(&c.stdout).unwrap()
@@ -125,6 +141,29 @@ fn builtin_atrium_against_its_reference() {
     guard_builtin(&m, 0.38);
     let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
     assert!((0.67..=1.5).contains(&e), "indirect energy ratio {e}");
+}
+
+/// Three cascades on the atrium's shaded gallery (issue 11): no worse than one volume overall,
+/// and better on the right 30 % of the image (the near wall and floor, which the finest cascade
+/// lights). Recorded (tools/cascades.sh): overall 38.5 % -> 34.9 %, right 30 % 27.8 % -> 20.2 %.
+#[test]
+fn three_cascades_beat_one_volume_near_the_camera_in_the_atrium() {
+    let reference = builtin_reference("atrium");
+    let run = |cascades: &str| {
+        let m = render_and_compare_region(
+            &format!("atrium-cascades-{cascades}"),
+            &["atrium", "--camera", "1", "--cascades", cascades],
+            &reference,
+            "0.7,0,1,1",
+        );
+        (m["indirect"]["rel_mae"].as_f64().unwrap(), m["indirect_in_region"]["rel_mae"].as_f64().unwrap())
+    };
+    let (one, one_near) = run("1");
+    let (three, three_near) = run("3");
+    println!("one volume {one:.3} (near {one_near:.3}), three cascades {three:.3} (near {three_near:.3})");
+    assert!(three <= one + 0.005, "three cascades' indirect MAE {three:.3} is worse than one volume's {one:.3}");
+    assert!(three_near < one_near - 0.03, "near the camera: three cascades {three_near:.3}, one volume {one_near:.3}");
+    assert!(three <= 0.37 && three_near <= 0.23, "three cascades rose above the recorded 34.9 % and 20.2 %");
 }
 
 fn lpv() -> Command {
