@@ -58,7 +58,16 @@ impl Apply {
     /// `dampening`: the pipeline applies the directional-derivative dampening, reading the
     /// luminance volume.
     /// `lookup_offset`: cells in front of the surface at which the volume is read.
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, dampening: bool, lookup_offset: f32) -> Self {
+    /// `cascaded`: one of several cascades ([`crate::Cascades`]), whose light is weighed and
+    /// added to the finer ones'.
+    pub fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        dampening: bool,
+        lookup_offset: f32,
+        cascaded: bool,
+    ) -> Self {
         let module = util::shader(device, "lpv.apply", include_str!("apply.wgsl"));
         let d3 = wgpu::TextureViewDimension::D3;
         let filterable = wgpu::TextureSampleType::Float { filterable: true };
@@ -83,7 +92,11 @@ impl Apply {
                 util::float_texture(14, false),
             ],
         );
-        let constants = [("DAMPENING", dampening as u32 as f64), ("LOOKUP_OFFSET", lookup_offset as f64)];
+        let constants = [
+            ("DAMPENING", dampening as u32 as f64),
+            ("LOOKUP_OFFSET", lookup_offset as f64),
+            ("CASCADED", cascaded as u32 as f64),
+        ];
         let pipeline = util::compute_pipeline_with(device, "lpv.apply", &module, "apply", &layout, &constants);
         let params = util::uniform_buffer(device, "lpv.apply.params", std::mem::size_of::<ApplyUniforms>() as u64);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {

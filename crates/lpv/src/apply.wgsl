@@ -7,6 +7,10 @@ override DAMPENING: bool = true;
 // Where the volume is read: this many cells in front of the surface, along its normal
 // (Settings::lookup_offset_cells; reference::lookup_point).
 override LOOKUP_OFFSET: f32 = 0.0;
+// Part of nested cascades (Settings::cascades > 1): weigh this cascade's volumes and add them to
+// the finer cascades' output. Off: one volume, read at full weight (the same pipeline the
+// single volume always had).
+override CASCADED: bool = false;
 // reference::cascade::BORDER_CELLS.
 const BORDER_CELLS: f32 = 1.0;
 const MAX_CASCADES: u32 = 8u;
@@ -50,9 +54,9 @@ fn volume_uvw(p: vec3<f32>) -> vec3<f32> {
     return (p - params.grid.origin) / (params.grid.cell_size * f32(params.grid.resolution));
 }
 
-// Luminance of the irradiance at p on a surface with normal n, from a luminance volume.
-fn luminance_at(l: texture_3d<f32>, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    return max(sh_irradiance(textureSampleLevel(l, trilinear, volume_uvw(p), 0.0), -n), 0.0);
+// Luminance of the irradiance at p on a surface with normal n, from the luminance volume.
+fn luminance_at(p: vec3<f32>, n: vec3<f32>) -> f32 {
+    return max(sh_irradiance(textureSampleLevel(sh_l, trilinear, volume_uvw(p), 0.0), -n), 0.0);
 }
 
 // Irradiance on a surface with normal n at p, from the clamped trilinear lookup of the cells'
@@ -65,27 +69,68 @@ struct Lookup {
     lum: f32,
 }
 
-fn irradiance_at(r_: texture_3d<f32>, g_: texture_3d<f32>, b_: texture_3d<f32>, p: vec3<f32>, n: vec3<f32>) -> Lookup {
-    let uvw = volume_uvw(p);
-    let r = textureSampleLevel(r_, trilinear, uvw, 0.0);
-    let g = textureSampleLevel(g_, trilinear, uvw, 0.0);
-    let b = textureSampleLevel(b_, trilinear, uvw, 0.0);
+fn lookup(r: vec4<f32>, g: vec4<f32>, b: vec4<f32>, n: vec3<f32>) -> Lookup {
     let e = vec3<f32>(sh_irradiance(r, -n), sh_irradiance(g, -n), sh_irradiance(b, -n));
     return Lookup(max(e, vec3<f32>(0.0)), max(dot(e, LUMINANCE), 0.0));
 }
 
-// The damped irradiance of one volume (reference::indirect_radiance_with, before the albedo).
-fn damped(here: Lookup, l: texture_3d<f32>, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    var e = here.e;
-    if DAMPENING && here.lum > 0.0 && any(e > vec3<f32>(0.0)) {
-        let h = 0.5 * params.grid.cell_size;
-        let ef = luminance_at(l, p + h * n, n);
-        let eb = luminance_at(l, p - h * n, n);
-        if eb > ef {
-            e *= clamp(1.0 - (eb - ef) / (2.0 * here.lum), 0.0, 1.0);
-        }
+fn irradiance_at(p: vec3<f32>, n: vec3<f32>) -> Lookup {
+    let uvw = volume_uvw(p);
+    return lookup(
+        textureSampleLevel(sh_r, trilinear, uvw, 0.0),
+        textureSampleLevel(sh_g, trilinear, uvw, 0.0),
+        textureSampleLevel(sh_b, trilinear, uvw, 0.0),
+        n,
+    );
+}
+
+// The ring volume's (cascades): the same lookups of ring_r, ring_g, ring_b and ring_l.
+fn ring_luminance_at(p: vec3<f32>, n: vec3<f32>) -> f32 {
+    return max(sh_irradiance(textureSampleLevel(ring_l, trilinear, volume_uvw(p), 0.0), -n), 0.0);
+}
+
+fn ring_irradiance_at(p: vec3<f32>, n: vec3<f32>) -> Lookup {
+    let uvw = volume_uvw(p);
+    return lookup(
+        textureSampleLevel(ring_r, trilinear, uvw, 0.0),
+        textureSampleLevel(ring_g, trilinear, uvw, 0.0),
+        textureSampleLevel(ring_b, trilinear, uvw, 0.0),
+        n,
+    );
+}
+
+// The directional-derivative dampening's factor (reference::dampening_factor) from the
+// luminance of the irradiance half a cell in front (ef) and behind (eb).
+fn dampen(here: Lookup, ef: f32, eb: f32) -> vec3<f32> {
+    if eb > ef {
+        return here.e * clamp(1.0 - (eb - ef) / (2.0 * here.lum), 0.0, 1.0);
     }
-    return e;
+    return here.e;
+}
+
+// Whether the dampening applies to a lookup.
+fn damps(here: Lookup) -> bool {
+    return DAMPENING && here.lum > 0.0 && any(here.e > vec3<f32>(0.0));
+}
+
+// The damped irradiance of the main volume and of the ring volume
+// (reference::indirect_radiance_with, before the albedo).
+fn damped(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let here = irradiance_at(p, n);
+    if !damps(here) {
+        return here.e;
+    }
+    let h = 0.5 * params.grid.cell_size;
+    return dampen(here, luminance_at(p + h * n, n), luminance_at(p - h * n, n));
+}
+
+fn ring_damped(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let here = ring_irradiance_at(p, n);
+    if !damps(here) {
+        return here.e;
+    }
+    let h = 0.5 * params.grid.cell_size;
+    return dampen(here, ring_luminance_at(p + h * n, n), ring_luminance_at(p - h * n, n));
 }
 
 // reference::cascade::coverage of the box b.
@@ -103,7 +148,7 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     var radiance = vec3<f32>(0.0);
-    if params.index > 0u {
+    if CASCADED && params.index > 0u {
         radiance = textureLoad(finer, id.xy, 0).rgb;
     }
     let d = textureLoad(depth, id.xy, 0);
@@ -112,26 +157,34 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
         let uvw = volume_uvw(p);
         if all(uvw >= vec3<f32>(0.0)) && all(uvw <= vec3<f32>(1.0)) {
             // reference::cascade::weights and ring_weight.
-            var rest = 1.0;
-            for (var j = 0u; j < params.index; j++) {
-                rest *= 1.0 - coverage(p, params.boxes[j]);
+            var own = 1.0;
+            var ring = 0.0;
+            if CASCADED {
+                var rest = 1.0;
+                for (var j = 0u; j < params.index; j++) {
+                    rest *= 1.0 - coverage(p, params.boxes[j]);
+                }
+                own = rest;
+                if params.index + 1u < params.count {
+                    own *= coverage(p, params.boxes[params.index]);
+                }
+                ring = 1.0 - rest;
             }
-            var own = rest;
-            if params.index + 1u < params.count {
-                own *= coverage(p, params.boxes[params.index]);
-            }
-            let ring = 1.0 - rest;
             if params.debug != 0u {
                 radiance += own * params.palette.rgb;
-            } else if own > 0.0 || ring > 0.0 {
+            } else if !CASCADED || own > 0.0 || ring > 0.0 {
                 let n = normalize(textureLoad(normal, id.xy, 0).xyz);
                 let q = p + LOOKUP_OFFSET * params.grid.cell_size * n;
                 var e = vec3<f32>(0.0);
-                if own > 0.0 {
-                    e += own * damped(irradiance_at(sh_r, sh_g, sh_b, q, n), sh_l, q, n);
-                }
-                if ring > 0.0 {
-                    e += ring * damped(irradiance_at(ring_r, ring_g, ring_b, q, n), ring_l, q, n);
+                if !CASCADED {
+                    e = damped(q, n);
+                } else {
+                    if own > 0.0 {
+                        e += own * damped(q, n);
+                    }
+                    if ring > 0.0 {
+                        e += ring * ring_damped(q, n);
+                    }
                 }
                 radiance += textureLoad(albedo, id.xy, 0).rgb * e * INV_PI;
             }

@@ -650,7 +650,14 @@ impl Lpv {
             Ring { set, inject, transport }
         });
         let geometry = geometry::Geometry::new(device, n, settings.occlusion_model, settings.occluded_sweep_bins());
-        let apply = apply::Apply::new(device, width, height, settings.dampening, settings.lookup_offset_cells);
+        let apply = apply::Apply::new(
+            device,
+            width,
+            height,
+            settings.dampening,
+            settings.lookup_offset_cells,
+            settings.cascades > 1,
+        );
         Ok(Self {
             settings: settings.clone(),
             downsample,
