@@ -79,8 +79,9 @@ fn punctual_irradiance(l: Punctual, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     let w = to_light * inverseSqrt(d2);
     var e = l.intensity.rgb * max(dot(n, w), 0.0) / d2;
     if l.position.w == 1.0 {
+        // KHR_lights_punctual's falloff (lpv_render::spot_falloff; its ramp at least 0.001 wide).
         let cd = dot(-w, l.direction.xyz);
-        let t = clamp((cd - l.cone.x) / max(l.cone.y - l.cone.x, 1e-4), 0.0, 1.0);
+        let t = clamp((cd - l.cone.x) / max(l.cone.y - l.cone.x, 0.001), 0.0, 1.0);
         e *= t * t;
     }
     return e;

@@ -15,6 +15,7 @@ mod shadow;
 pub mod views;
 
 pub use composite::aces_fitted;
+pub use views::spot_falloff;
 
 use glam::{Mat4, Vec3};
 use lpv::cascade::PlaceInputs;
@@ -133,6 +134,8 @@ pub enum RenderError {
     MapSize { what: &'static str, size: u32, max: u32 },
     #[error("{count} directional lights; at most {max} are supported")]
     TooManySuns { count: usize, max: usize },
+    #[error("{count} RSMs of spot and point lights (one per spot, six per point light); at most {max}")]
+    TooManyPunctualRsms { count: usize, max: usize },
     #[error("maximum cell size {0} m is out of range (a positive number of metres)")]
     CellSize(f32),
     #[error("grid margin {0} cells is out of range (a finite number, at least 0)")]
@@ -168,6 +171,50 @@ struct Sun {
     irradiance: Vec3,
 }
 
+/// One perspective RSM of a spot or point light: its bounce light enters the volume (its direct
+/// light is `render.direct`'s, unshadowed). A spot light has one, along its axis; a point light
+/// six, a cube map (one per face, 90 degrees, no falloff).
+#[derive(Clone, Copy)]
+struct PunctualView {
+    position: Vec3,
+    axis: Vec3,
+    intensity: Vec3,
+    cos_inner: f32,
+    cos_outer: f32,
+    fov: f32,
+}
+
+impl PunctualView {
+    /// The RSM views of a spot or point light (none for a directional one).
+    fn of(light: &Light) -> Vec<Self> {
+        match light {
+            Light::Directional { .. } => Vec::new(),
+            Light::Spot { position, direction, intensity, inner_cone, outer_cone, .. } => vec![Self {
+                position: *position,
+                axis: direction.normalize(),
+                intensity: *intensity,
+                cos_inner: inner_cone.cos(),
+                cos_outer: outer_cone.cos(),
+                fov: 2.0 * outer_cone,
+            }],
+            // The cube's faces: every direction lies in exactly one face's 90-degree square. The
+            // falloff of a cone of half-angle 90 degrees is 1 wherever cos > 0.001 (all of a face).
+            Light::Point { position, intensity, .. } => {
+                [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z]
+                    .map(|axis| Self {
+                        position: *position,
+                        axis,
+                        intensity: *intensity,
+                        cos_inner: 0.0,
+                        cos_outer: 0.0,
+                        fov: std::f32::consts::FRAC_PI_2,
+                    })
+                    .to_vec()
+            }
+        }
+    }
+}
+
 pub struct Renderer {
     settings: RenderSettings,
     scene: mesh::GpuScene,
@@ -177,6 +224,11 @@ pub struct Renderer {
     /// Per cascade, one RSM per sun covering the cascade's volume; each cascade's RSMs inject
     /// into it alone.
     rsms: Vec<Vec<mesh::SurfacePass>>,
+    spots: Vec<PunctualView>,
+    /// One RSM per spot light (covering its cone) and six per point light; every cascade
+    /// injects from each.
+    spot_rsms: Vec<mesh::SurfacePass>,
+    drawn_spot: Vec<Option<mesh::ViewUniforms>>,
     gbuffer: mesh::SurfacePass,
     lpv: Cascades,
     lpv_bindings: CascadeBindings,
@@ -197,6 +249,11 @@ pub struct Renderer {
     last_passes: Vec<&'static str>,
 }
 
+/// What `lpv` reads of an RSM pass.
+fn rsm_inputs_of(r: &mesh::SurfacePass) -> RsmInputs<'_> {
+    RsmInputs { depth: &r.depth.1, normal: &r.normal.1, flux: &r.color.1 }
+}
+
 /// Whether a pass drawn with `drawn` must be drawn again to show `view`.
 fn redraw(drawn: &Option<mesh::ViewUniforms>, view: &mesh::ViewUniforms) -> bool {
     drawn.as_ref().is_none_or(|d| bytemuck::bytes_of(d) != bytemuck::bytes_of(view))
@@ -205,6 +262,8 @@ fn redraw(drawn: &Option<mesh::ViewUniforms>, view: &mesh::ViewUniforms) -> bool
 impl Renderer {
     /// Directional lights with a shadow map and an RSM each.
     pub const MAX_SUNS: usize = 8;
+    /// RSMs of spot and point lights (one per spot, six per point light).
+    pub const MAX_PUNCTUAL_RSMS: usize = 24;
 
     /// Timing labels of the renderer's own passes. `render.shadow` and `render.rsm` (one span
     /// per sun) are timed only in frames that draw them: see [`Renderer::last_frame_passes`].
@@ -227,20 +286,22 @@ impl Renderer {
         }
         let punctuals: Vec<direct::GpuPunctual> =
             scene.lights.iter().filter_map(direct::GpuPunctual::from_light).collect();
-        settings.check_limits(device, suns.len())?;
+        let spots: Vec<PunctualView> = scene.lights.iter().flat_map(PunctualView::of).collect();
+        if spots.len() > Self::MAX_PUNCTUAL_RSMS {
+            return Err(RenderError::TooManyPunctualRsms { count: spots.len(), max: Self::MAX_PUNCTUAL_RSMS });
+        }
+        settings.check_limits(device, suns.len() + spots.len())?;
         let lpv = Cascades::new(device, &settings.lpv, settings.rsm_size, w, h)?;
         let gpu_scene = mesh::GpuScene::new(device, &ctx.queue, scene);
         let shadow = shadow::ShadowMaps::new(device, &gpu_scene, settings.shadow_size, suns.len() as u32);
         let rsms: Vec<Vec<mesh::SurfacePass>> = (0..settings.lpv.cascades)
             .map(|_| suns.iter().map(|_| rsm::rsm_pass(device, &gpu_scene, settings.rsm_size)).collect())
             .collect();
+        let spot_rsms: Vec<mesh::SurfacePass> =
+            spots.iter().map(|_| rsm::rsm_pass(device, &gpu_scene, settings.rsm_size)).collect();
         let gbuffer = gbuffer::gbuffer_pass(device, &gpu_scene, w, h);
-        let rsm_inputs: Vec<Vec<RsmInputs>> = rsms
-            .iter()
-            .map(|level| {
-                level.iter().map(|r| RsmInputs { depth: &r.depth.1, normal: &r.normal.1, flux: &r.color.1 }).collect()
-            })
-            .collect();
+        let rsm_inputs: Vec<Vec<RsmInputs>> =
+            rsms.iter().map(|level| level.iter().chain(&spot_rsms).map(rsm_inputs_of).collect()).collect();
         let lpv_bindings = lpv.bind(
             device,
             &rsm_inputs,
@@ -268,6 +329,9 @@ impl Renderer {
             suns,
             shadow,
             rsms,
+            spots,
+            spot_rsms,
+            drawn_spot: Vec::new(),
             gbuffer,
             lpv,
             lpv_bindings,
@@ -294,6 +358,11 @@ impl Renderer {
     /// The finest cascade's placement (the volume's, with one cascade).
     pub fn placement(&self) -> GridPlacement {
         self.placements[0]
+    }
+
+    /// The technique's volumes (for their debug images and buffers).
+    pub fn cascades(&self) -> &Cascades {
+        &self.lpv
     }
 
     /// Every cascade's placement, finest first.
@@ -428,6 +497,7 @@ impl Renderer {
     pub fn invalidate_light_maps(&mut self) {
         self.drawn_shadow = vec![None; self.suns.len()];
         self.drawn_rsm = vec![vec![None; self.suns.len()]; self.placements.len().max(self.rsms.len())];
+        self.drawn_spot = vec![None; self.spots.len()];
     }
 
     /// Encode and submit one frame; with `timer`, every pass it encodes is timed.
@@ -475,6 +545,36 @@ impl Renderer {
             }
             rsm_frames.push(frames);
             rsm_uniforms.push(uniforms);
+        }
+        // Each spot's RSM covers its cone up to the farthest corner of the scene, the same for
+        // every cascade: drawn again only when the light changes.
+        let mut spot_uniforms = Vec::with_capacity(self.spots.len());
+        for (i, spot) in self.spots.iter().enumerate() {
+            let view = views::spot_view(spot.position, spot.axis, spot.fov, &scene_corners, self.settings.rsm_size);
+            let u = mesh::ViewUniforms::spot(
+                view.clip_from_world,
+                spot.position,
+                spot.axis,
+                spot.intensity,
+                spot.cos_inner,
+                spot.cos_outer,
+            );
+            if redraw(&self.drawn_spot[i], &u) {
+                queue.write_buffer(&self.spot_rsms[i].view.buffer, 0, bytemuck::bytes_of(&u));
+                spot_uniforms.push(Some(u));
+            } else {
+                spot_uniforms.push(None);
+            }
+            let frame = RsmFrame {
+                world_from_light_clip: view.clip_from_world.inverse(),
+                flux_scale: view.texel_area,
+                light: spot.position.extend(1.0),
+                // No single irradiance: the geometry volume reads no albedo from it.
+                irradiance: Vec3::ZERO,
+            };
+            for frames in &mut rsm_frames {
+                frames.push(frame);
+            }
         }
         let mut gpu_suns = Vec::with_capacity(self.suns.len());
         let mut shadow_uniforms = Vec::with_capacity(self.suns.len());
@@ -538,6 +638,12 @@ impl Renderer {
                 }
             }
         }
+        for (i, drawn) in spot_uniforms.iter().enumerate() {
+            if drawn.is_some() {
+                self.spot_rsms[i].encode(&mut enc, &self.scene, timer.as_deref_mut().and_then(|t| t.render(l_rsm)));
+                passes.push(l_rsm);
+            }
+        }
         passes.extend([l_gbuffer, l_direct, l_composite]);
         self.gbuffer.encode(&mut enc, &self.scene, timer.as_deref_mut().and_then(|t| t.render(l_gbuffer)));
         self.lpv.encode(&mut enc, &self.lpv_bindings, timer.as_deref_mut());
@@ -555,6 +661,9 @@ impl Renderer {
             for (drawn, new) in level.iter_mut().zip(new) {
                 *drawn = new.or(*drawn);
             }
+        }
+        for (drawn, new) in self.drawn_spot.iter_mut().zip(spot_uniforms) {
+            *drawn = new.or(*drawn);
         }
         self.last_passes = passes;
         Ok(())

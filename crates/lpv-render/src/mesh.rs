@@ -14,6 +14,8 @@ pub(crate) struct ViewUniforms {
     pub clip_from_world: [[f32; 4]; 4],
     pub towards_viewer: [f32; 4],
     pub irradiance: [f32; 4],
+    pub spot_axis: [f32; 4],
+    pub spot_cone: [f32; 4],
 }
 
 impl ViewUniforms {
@@ -23,6 +25,27 @@ impl ViewUniforms {
             clip_from_world: clip_from_world.to_cols_array_2d(),
             towards_viewer: towards_light.extend(1.0).to_array(),
             irradiance: irradiance.extend(0.0).to_array(),
+            spot_axis: [0.0; 4],
+            spot_cone: [0.0; 4],
+        }
+    }
+
+    /// A spot light's perspective view from `position` along its unit `axis`: `intensity` on the
+    /// axis (W/sr), the cone angles' cosines.
+    pub fn spot(
+        clip_from_world: Mat4,
+        position: Vec3,
+        axis: Vec3,
+        intensity: Vec3,
+        cos_inner: f32,
+        cos_outer: f32,
+    ) -> Self {
+        Self {
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            towards_viewer: position.extend(0.0).to_array(),
+            irradiance: intensity.extend(1.0).to_array(),
+            spot_axis: axis.extend(cos_outer).to_array(),
+            spot_cone: [cos_inner, 0.0, 0.0, 0.0],
         }
     }
 
@@ -31,6 +54,8 @@ impl ViewUniforms {
             clip_from_world: clip_from_world.to_cols_array_2d(),
             towards_viewer: eye.extend(0.0).to_array(),
             irradiance: Vec4::ZERO.to_array(),
+            spot_axis: [0.0; 4],
+            spot_cone: [0.0; 4],
         }
     }
 }
@@ -583,6 +608,8 @@ mod tests {
                 ("clip_from_world", offset_of!(ViewUniforms, clip_from_world)),
                 ("towards_viewer", offset_of!(ViewUniforms, towards_viewer)),
                 ("irradiance", offset_of!(ViewUniforms, irradiance)),
+                ("spot_axis", offset_of!(ViewUniforms, spot_axis)),
+                ("spot_cone", offset_of!(ViewUniforms, spot_cone)),
             ],
         );
     }

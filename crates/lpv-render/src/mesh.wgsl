@@ -6,8 +6,13 @@ struct View {
     // Unit direction towards the viewer for orthographic views (w = 1), or the eye position
     // for perspective views (w = 0).
     towards_viewer: vec4<f32>,
-    // Irradiance on a surface perpendicular to the light (W/m^2), for render.rsm.
+    // For render.rsm: the irradiance on a surface perpendicular to a directional light (W/m^2;
+    // w = 0), or a spot light's radiant intensity on its axis (W/sr; w = 1).
     irradiance: vec4<f32>,
+    // A spot light's RSM (irradiance.w = 1): its unit axis (xyz) and the cosine of its outer
+    // cone angle (w); the cosine of its inner cone angle (x).
+    spot_axis: vec4<f32>,
+    spot_cone: vec4<f32>,
 }
 
 // Each pipeline is specialised for the materials it draws (mesh.rs, MaterialKey): set per

@@ -190,3 +190,75 @@ mod tests {
         assert!((v.texel_area - 1.0 / 4096.0).abs() < 1e-6, "{}", v.texel_area);
     }
 }
+
+/// The widest field of view of a spot light's RSM: a spot whose outer cone is wider than half of
+/// it injects nothing from its rim (its direct light is unaffected).
+pub const MAX_SPOT_FOV: f32 = 160.0 * std::f32::consts::PI / 180.0;
+
+/// A spot light's perspective view for its RSM (or one face of a point light's cube): from
+/// `position` along the unit `axis`, a square field of view of `fov` (twice a spot's outer cone
+/// angle, at most [`MAX_SPOT_FOV`]), depth from 1/1000 of the farthest of `cover` to just
+/// beyond it. `texel_area` is the solid angle (sr) of a texel on the
+/// axis, `(2 tan(fov / 2) / resolution)^2`; off the axis by `alpha` it is that times
+/// `cos^3 alpha`.
+pub fn spot_view(position: Vec3, axis: Vec3, fov: f32, cover: &[Vec3], resolution: u32) -> LightView {
+    let fov = fov.clamp(1e-3, MAX_SPOT_FOV);
+    let far = cover.iter().map(|c| (*c - position).length()).fold(1e-3f32, f32::max) * 1.01;
+    let near = (far * 1e-3).max(1e-4);
+    let up = light_up(axis);
+    let clip_from_world = Mat4::perspective_rh(fov, 1.0, near, far) * Mat4::look_to_rh(position, axis, up);
+    let texel = 2.0 * (0.5 * fov).tan() / resolution as f32;
+    LightView { clip_from_world, texel_area: texel * texel, texel_size: texel * far }
+}
+
+/// KHR_lights_punctual's spot falloff at the cosine `cd` off the axis, between the cosines of the
+/// inner and outer cone angles: `t^2`, `t` the linear ramp from the outer cone (0) to the inner
+/// one (1), its width at least 0.001 as the specification writes it. The shaders (`direct.wgsl`,
+/// `rsm.wgsl`) compute the same.
+pub fn spot_falloff(cd: f32, cos_inner: f32, cos_outer: f32) -> f32 {
+    let t = ((cd - cos_outer) / (cos_inner - cos_outer).max(0.001)).clamp(0.0, 1.0);
+    t * t
+}
+
+#[cfg(test)]
+mod spot_tests {
+    use super::*;
+
+    /// The specification's own formulation (lightAngleScale and lightAngleOffset, then the
+    /// square of the saturated sum) against ours.
+    #[test]
+    fn spot_falloff_is_the_specification_formula() {
+        for (inner, outer) in [(0.2f32, 0.6f32), (0.0, 0.785), (0.5, 0.5), (0.3, 1.5)] {
+            let (ci, co) = (inner.cos(), outer.cos());
+            let scale = 1.0 / (ci - co).max(0.001);
+            let offset = -co * scale;
+            for i in 0..=200 {
+                let angle = i as f32 / 200.0 * 1.6;
+                let cd = angle.cos();
+                let want = (cd * scale + offset).clamp(0.0, 1.0).powi(2);
+                let got = spot_falloff(cd, ci, co);
+                assert!((got - want).abs() < 1e-5, "inner {inner} outer {outer} at {angle}: {got} vs {want}");
+            }
+        }
+    }
+
+    /// A texel's solid angle is `texel_area cos^3 alpha`: summed over the whole map it is the
+    /// solid angle of the map's square pyramid, `4 asin(sin^2(fov / 2))`.
+    #[test]
+    fn spot_texels_tile_the_view_pyramid() {
+        let n = 256;
+        let view = spot_view(Vec3::ZERO, Vec3::NEG_Y, 1.2, &[Vec3::new(0.0, -5.0, 0.0)], n);
+        let t = (0.6f64).tan();
+        let mut sum = 0.0f64;
+        for y in 0..n {
+            for x in 0..n {
+                let u = ((x as f64 + 0.5) / n as f64 * 2.0 - 1.0) * t;
+                let v = ((y as f64 + 0.5) / n as f64 * 2.0 - 1.0) * t;
+                let cos = 1.0 / (1.0 + u * u + v * v).sqrt();
+                sum += view.texel_area as f64 * cos.powi(3);
+            }
+        }
+        let want = 4.0 * ((0.6f64).sin().powi(2)).asin();
+        assert!((sum - want).abs() < 1e-4 * want, "{sum} vs {want}");
+    }
+}

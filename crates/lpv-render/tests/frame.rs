@@ -553,3 +553,82 @@ fn an_exterior_view_of_a_large_scene_gets_bounce_light() {
         assert!(mean > 1e-3, "{cascades} cascade(s): no bounce light from outside the scene ({mean})");
     }
 }
+
+/// A spot light straight down onto a white floor that catches its whole cone: the VPLs its RSM
+/// makes (the flux each texel's solid angle sends onto the floor, summed by the downsampling)
+/// add up to the flux the light emits inside the cone,
+/// `I 2 pi ((1 - cos_inner) + (cos_inner - cos_outer) / 3)` for glTF's falloff.
+#[test]
+fn a_spot_lights_rsm_carries_the_flux_it_emits_in_its_cone() {
+    let ctx = gpu();
+    let mut floor = lpv_scene::Mesh::new("floor", 0);
+    lpv_scene::push_box(&mut floor, Vec3::new(-20.0, -0.1, -20.0), Vec3::new(20.0, 0.0, 20.0));
+    let (inner, outer, intensity) = (0.3f32, 0.6f32, 10.0f32);
+    let spot = lpv_scene::Light::Spot {
+        name: "spot".into(),
+        position: Vec3::new(0.3, 2.0, -0.2),
+        direction: Vec3::NEG_Y,
+        intensity: Vec3::splat(intensity),
+        inner_cone: inner,
+        outer_cone: outer,
+    };
+    let scene = floor_scene(floor, lpv_scene::Material::diffuse("white", Vec3::ONE, true), spot, vec![]);
+    let mut r = Renderer::new(&ctx, &scene, &small()).unwrap();
+    r.render(&ctx, None).unwrap();
+    let flux = ctx.read_texture_f32(r.cascades().levels()[0].debug_vpls()[2]).unwrap();
+    let got: f64 = flux.chunks_exact(4).map(|c| c[1] as f64).sum();
+    let (ci, co) = (inner.cos() as f64, outer.cos() as f64);
+    let want = intensity as f64 * 2.0 * std::f64::consts::PI * ((1.0 - ci) + (ci - co) / 3.0);
+    println!("spot VPLs {got:.4} W, emitted in the cone {want:.4} W");
+    assert!((got - want).abs() < 0.01 * want, "the spot's VPLs carry {got} W, it emits {want} W in its cone");
+    let img = r.read_images(&ctx).unwrap();
+    assert!(img.indirect.iter().all(|p| p.iter().all(|v| v.is_finite() && *v >= 0.0)));
+}
+
+/// A point light inside a closed white room: its cube map of six RSMs sees every wall, and the
+/// flux injected into the volume (each cell's band-0 integral times its cross-section) is the
+/// flux the light emits, `4 pi I`.
+#[test]
+fn a_point_lights_cube_of_rsms_injects_the_flux_it_emits() {
+    let ctx = gpu();
+    let mut room = lpv_scene::Mesh::new("room", 0);
+    let (h, t) = (1.0f32, 0.1f32);
+    for a in 0..3 {
+        for side in [-1.0f32, 1.0] {
+            let (mut lo, mut hi) = (Vec3::splat(-h - t), Vec3::splat(h + t));
+            if side < 0.0 {
+                hi[a] = -h;
+            } else {
+                lo[a] = h;
+            }
+            lpv_scene::push_box(&mut room, lo, hi);
+        }
+    }
+    let intensity = 2.0f32;
+    let light = lpv_scene::Light::Point {
+        name: "bulb".into(),
+        position: Vec3::new(0.2, 0.1, -0.3),
+        intensity: Vec3::splat(intensity),
+    };
+    let mut scene = floor_scene(room, lpv_scene::Material::diffuse("white", Vec3::ONE, true), light, vec![]);
+    scene.cameras = vec![Some(lpv_scene::Camera {
+        name: "inside".into(),
+        eye: Vec3::new(0.0, 0.0, 0.8),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        yfov: 1.2,
+        znear: 0.01,
+        zfar: 10.0,
+    })];
+    let mut r = Renderer::new(&ctx, &scene, &small()).unwrap();
+    r.render(&ctx, None).unwrap();
+    let lpv = &r.cascades().levels()[0];
+    let v: Vec<f32> = bytemuck::pod_collect_to_vec(&ctx.read_buffer(lpv.injection_buffer()).unwrap());
+    let cells = v.len() / 12;
+    let cell = r.placement().cell_size as f64;
+    let green: f64 = (0..cells).map(|c| v[(cells + c) * 4] as f64).sum();
+    let got = green * lpv::sh::sh_integral(&[1.0, 0.0, 0.0, 0.0]) * cell * cell;
+    let want = 4.0 * std::f64::consts::PI * intensity as f64;
+    println!("injected {got:.4} W, emitted {want:.4} W");
+    assert!((got - want).abs() < 0.01 * want, "the point light's VPLs inject {got} W, it emits {want} W");
+}
