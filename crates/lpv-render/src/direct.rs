@@ -1,5 +1,5 @@
-//! `render.direct`: direct diffuse radiance from the suns (shadowed by `render.shadow`) and
-//! from point and spot lights (unshadowed).
+//! `render.direct`: direct diffuse radiance from the suns, spot and point lights, each shadowed
+//! by its layers of `render.shadow`'s array.
 
 use glam::{Mat4, Vec3};
 use lpv::util;
@@ -52,6 +52,7 @@ pub(crate) struct GpuPunctual {
     pub direction: [f32; 4],
     pub intensity: [f32; 4],
     pub cone: [f32; 4],
+    pub shadow: [f32; 4],
 }
 
 impl GpuPunctual {
@@ -64,12 +65,14 @@ impl GpuPunctual {
                 direction: [0.0, -1.0, 0.0, 0.0],
                 intensity: intensity.extend(0.0).to_array(),
                 cone: [-1.0, -1.0, 0.0, 0.0],
+                shadow: [0.0; 4],
             }),
             Light::Spot { position, direction, intensity, inner_cone, outer_cone, .. } => Some(Self {
                 position: position.extend(1.0).to_array(),
                 direction: direction.extend(0.0).to_array(),
                 intensity: intensity.extend(0.0).to_array(),
                 cone: [outer_cone.cos(), inner_cone.cos(), 0.0, 0.0],
+                shadow: [0.0; 4],
             }),
         }
     }
@@ -101,6 +104,7 @@ impl DirectPass {
         inputs: &DirectInputs,
         suns: usize,
         punctuals: &[GpuPunctual],
+        punctual_shadows: &[Mat4],
     ) -> Self {
         use wgpu::util::DeviceExt;
         // lpv's prelude: its clip-space conventions (texel_ndc, world_from_ndc) and constants.
@@ -123,6 +127,7 @@ impl DirectPass {
                 util::storage_texture(6, DIRECT_FORMAT, wgpu::TextureViewDimension::D2),
                 util::storage(7, true),
                 util::storage(8, true),
+                util::storage(9, true),
             ],
         );
         let pipeline = util::compute_pipeline(device, "render.direct", &module, "direct", &layout);
@@ -143,6 +148,12 @@ impl DirectPass {
         let punctual_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("render.direct.punctuals"),
             contents: bytemuck::cast_slice(if punctuals.is_empty() { &zero[..] } else { punctuals }),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let matrices: Vec<[[f32; 4]; 4]> = punctual_shadows.iter().map(Mat4::to_cols_array_2d).collect();
+        let shadow_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("render.direct.punctual_shadows"),
+            contents: bytemuck::cast_slice(if matrices.is_empty() { &[[[0.0f32; 4]; 4]][..] } else { &matrices }),
             usage: wgpu::BufferUsages::STORAGE,
         });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -168,6 +179,7 @@ impl DirectPass {
                 (6, wgpu::BindingResource::TextureView(&output_view)),
                 (7, suns_buf.as_entire_binding()),
                 (8, punctual_buf.as_entire_binding()),
+                (9, shadow_buf.as_entire_binding()),
             ],
         );
         Self { pipeline, group, params, suns: suns_buf, punctual_count: punctuals.len() as u32, output, output_view }
@@ -238,6 +250,7 @@ mod tests {
                 ("direction", offset_of!(GpuPunctual, direction)),
                 ("intensity", offset_of!(GpuPunctual, intensity)),
                 ("cone", offset_of!(GpuPunctual, cone)),
+                ("shadow", offset_of!(GpuPunctual, shadow)),
             ],
         );
     }

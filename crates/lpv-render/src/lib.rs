@@ -225,6 +225,8 @@ pub struct Renderer {
     /// into it alone.
     rsms: Vec<Vec<mesh::SurfacePass>>,
     spots: Vec<PunctualView>,
+    /// Clip from world of each of `spots`' shadow-map layers (after the suns' in the array).
+    punctual_shadows: Vec<Mat4>,
     /// One RSM per spot light (covering its cone) and six per point light; every cascade
     /// injects from each.
     spot_rsms: Vec<mesh::SurfacePass>,
@@ -284,16 +286,32 @@ impl Renderer {
         if suns.len() > Self::MAX_SUNS {
             return Err(RenderError::TooManySuns { count: suns.len(), max: Self::MAX_SUNS });
         }
-        let punctuals: Vec<direct::GpuPunctual> =
-            scene.lights.iter().filter_map(direct::GpuPunctual::from_light).collect();
         let spots: Vec<PunctualView> = scene.lights.iter().flat_map(PunctualView::of).collect();
         if spots.len() > Self::MAX_PUNCTUAL_RSMS {
             return Err(RenderError::TooManyPunctualRsms { count: spots.len(), max: Self::MAX_PUNCTUAL_RSMS });
         }
+        // Each spot and point light's shadow layers follow the suns' in the one array, in the
+        // order of `spots`; their views are fixed (the lights do not move).
+        let scene_corners = views::corners(bounds.0, bounds.1);
+        let punctual_shadows: Vec<views::LightView> = spots
+            .iter()
+            .map(|v| views::spot_view(v.position, v.axis, v.fov, &scene_corners, settings.shadow_size))
+            .collect();
+        let mut punctuals = Vec::new();
+        let mut layer = suns.len();
+        for light in &scene.lights {
+            let Some(mut p) = direct::GpuPunctual::from_light(light) else { continue };
+            let count = PunctualView::of(light).len();
+            let texel = punctual_shadows[layer - suns.len()].texel_area.sqrt();
+            p.shadow = [layer as f32, count as f32, texel, 0.0];
+            layer += count;
+            punctuals.push(p);
+        }
         settings.check_limits(device, suns.len() + spots.len())?;
         let lpv = Cascades::new(device, &settings.lpv, settings.rsm_size, w, h)?;
         let gpu_scene = mesh::GpuScene::new(device, &ctx.queue, scene);
-        let shadow = shadow::ShadowMaps::new(device, &gpu_scene, settings.shadow_size, suns.len() as u32);
+        let shadow =
+            shadow::ShadowMaps::new(device, &gpu_scene, settings.shadow_size, (suns.len() + spots.len()) as u32);
         let rsms: Vec<Vec<mesh::SurfacePass>> = (0..settings.lpv.cascades)
             .map(|_| suns.iter().map(|_| rsm::rsm_pass(device, &gpu_scene, settings.rsm_size)).collect())
             .collect();
@@ -319,6 +337,7 @@ impl Renderer {
             },
             suns.len(),
             &punctuals,
+            &punctual_shadows.iter().map(|v| v.clip_from_world).collect::<Vec<_>>(),
         );
         let composite = composite::CompositePass::new(device, w, h, &direct.output_view, lpv.indirect());
         ctx.check()?;
@@ -330,6 +349,7 @@ impl Renderer {
             shadow,
             rsms,
             spots,
+            punctual_shadows: punctual_shadows.iter().map(|v| v.clip_from_world).collect(),
             spot_rsms,
             drawn_spot: Vec::new(),
             gbuffer,
@@ -495,7 +515,7 @@ impl Renderer {
     /// Draw every shadow map and RSM in the next frame even if its view did not change (to time
     /// them, for instance).
     pub fn invalidate_light_maps(&mut self) {
-        self.drawn_shadow = vec![None; self.suns.len()];
+        self.drawn_shadow = vec![None; self.suns.len() + self.spots.len()];
         self.drawn_rsm = vec![vec![None; self.suns.len()]; self.placements.len().max(self.rsms.len())];
         self.drawn_spot = vec![None; self.spots.len()];
     }
@@ -598,6 +618,16 @@ impl Renderer {
                 shadow_view.texel_size,
                 self.settings.shadow_size,
             ));
+        }
+        for (j, (view, m)) in self.spots.iter().zip(&self.punctual_shadows).enumerate() {
+            let layer = self.suns.len() + j;
+            let u = mesh::ViewUniforms::perspective(*m, view.position);
+            if redraw(&self.drawn_shadow[layer], &u) {
+                queue.write_buffer(&self.shadow.views[layer].buffer, 0, bytemuck::bytes_of(&u));
+                shadow_uniforms.push(Some(u));
+            } else {
+                shadow_uniforms.push(None);
+            }
         }
         queue.write_buffer(
             &self.gbuffer.view.buffer,

@@ -632,3 +632,72 @@ fn a_point_lights_cube_of_rsms_injects_the_flux_it_emits() {
     println!("injected {got:.4} W, emitted {want:.4} W");
     assert!((got - want).abs() < 0.01 * want, "the point light's VPLs inject {got} W, it emits {want} W");
 }
+
+/// A spot and a point light above a floor with a small slab between them and the floor's
+/// centre: the centre is in shadow, a point beside the shadow is lit exactly as without the slab
+/// (the inverse-square value), and without the slab the centre is lit.
+#[test]
+fn spot_and_point_lights_cast_shadows() {
+    use lpv_scene::{Light, Material};
+    let ctx = gpu();
+    let h = 1.5f32;
+    let render = |light: Light, slab: bool| {
+        let mut mesh = floor_quad(false);
+        if slab {
+            lpv_scene::push_box(&mut mesh, Vec3::new(-0.1, 1.0, -0.1), Vec3::new(0.1, 1.02, 0.1));
+        }
+        let mut scene = floor_scene(mesh, Material::diffuse("floor", Vec3::splat(0.5), true), light, vec![]);
+        // Below the slab, looking down at the floor's centre.
+        scene.cameras[0] = Some(lpv_scene::Camera {
+            name: "low".into(),
+            eye: Vec3::new(0.0, 0.6, 0.0),
+            target: Vec3::ZERO,
+            up: Vec3::Z,
+            yfov: 1.6,
+            znear: 0.01,
+            zfar: 10.0,
+        });
+        let settings = RenderSettings { width: 65, height: 65, ..Default::default() };
+        let mut r = Renderer::new(&ctx, &scene, &settings).unwrap();
+        r.render(&ctx, None).unwrap();
+        r.read_images(&ctx).unwrap().direct
+    };
+    let lights = [
+        Light::Point { name: "p".into(), position: Vec3::new(0.0, h, 0.0), intensity: Vec3::splat(20.0) },
+        Light::Spot {
+            name: "s".into(),
+            position: Vec3::new(0.0, h, 0.0),
+            direction: Vec3::NEG_Y,
+            intensity: Vec3::splat(20.0),
+            inner_cone: 0.6,
+            outer_cone: 0.8,
+        },
+    ];
+    for light in lights {
+        let (shadowed, open) = (render(light.clone(), true), render(light.clone(), false));
+        let centre = 32 * 65 + 32;
+        let want = 0.5 * 20.0 / (h * h) / std::f32::consts::PI;
+        assert!(
+            (open[centre][1] - want).abs() < 2e-3 * want,
+            "{}: unshadowed centre {} want {want}",
+            light.name(),
+            open[centre][1]
+        );
+        assert!(
+            shadowed[centre][1] < 0.02 * want,
+            "{}: the slab's shadow lets {} through",
+            light.name(),
+            shadowed[centre][1]
+        );
+        // 0.53 m from the centre (the shadow's edge is at 0.1 * 1.5 / 0.5 = 0.3 m): as lit as
+        // without the slab.
+        let side = 32 * 65 + 60;
+        assert!(
+            (shadowed[side][1] - open[side][1]).abs() < 0.02 * open[side][1] && open[side][1] > 0.0,
+            "{}: beside the shadow {} against {} without the slab",
+            light.name(),
+            shadowed[side][1],
+            open[side][1]
+        );
+    }
+}
