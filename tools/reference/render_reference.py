@@ -34,6 +34,18 @@ def load_mitsuba():
     sys.exit("error: no usable Mitsuba variant (llvm_ad_rgb needs libLLVM: set DRJIT_LIBLLVM_PATH)")
 
 
+def gltf_spot_falloff(mi, inner_deg, outer_deg, n=1024):
+    """glTF's spot falloff over a Mitsuba spot's projected-texture plane (see the spot above)."""
+    import numpy as np
+    ci, co = np.cos(np.radians(inner_deg)), np.cos(np.radians(outer_deg))
+    tan = np.tan(np.radians(outer_deg))
+    c = (np.arange(n) + 0.5) / n * 2.0 - 1.0
+    x, y = np.meshgrid(c * tan, c * tan)
+    cos = 1.0 / np.sqrt(1.0 + x * x + y * y)
+    t = np.clip((cos - co) / max(ci - co, 0.001), 0.0, 1.0)
+    return mi.Bitmap(np.ascontiguousarray((t * t)[:, :, None].astype(np.float32)))
+
+
 def scene_dict(mi, folder, desc, width, height, seed_offset=0, coverage=False, skip=()):
     cam = desc["camera"]
     sensor = {
@@ -78,8 +90,12 @@ def scene_dict(mi, folder, desc, width, height, seed_offset=0, coverage=False, s
             elif light["type"] == "point":
                 d[f"light_{i}"] = {"type": "point", "position": light["position"], "intensity": {"type": "rgb", "value": light["intensity"]}}
             elif light["type"] == "spot":
-                # Mitsuba's falloff between beam_width and cutoff_angle is a smooth step, glTF's
-                # a squared linear ramp: identical inside the inner and outside the outer cone.
+                # Mitsuba's own falloff between beam_width and cutoff_angle is linear in the angle,
+                # glTF's (KHR_lights_punctual) the square of a linear ramp in the cosine, which
+                # differ by a few percent of a spot's power. So the spot's beam is flat out to the
+                # outer cone (beam_width = cutoff_angle) and glTF's falloff is its projected
+                # texture: Mitsuba looks a direction (x, y, z) up at
+                # uv = 0.5 + 0.5 (x, y) / (z tan(cutoff)), where cos = 1 / sqrt(1 + |2 uv - 1|^2 tan^2).
                 pos, axis = light["position"], light["direction"]
                 target = [pos[k] + axis[k] for k in range(3)]
                 d[f"light_{i}"] = {
@@ -87,7 +103,13 @@ def scene_dict(mi, folder, desc, width, height, seed_offset=0, coverage=False, s
                     "to_world": mi.ScalarTransform4f().look_at(origin=pos, target=target, up=[0, 1, 0] if abs(axis[1]) < 0.99 else [1, 0, 0]),
                     "intensity": {"type": "rgb", "value": light["intensity"]},
                     "cutoff_angle": light["outer_cone_deg"],
-                    "beam_width": light["inner_cone_deg"],
+                    "beam_width": light["outer_cone_deg"],
+                    "texture": {
+                        "type": "bitmap",
+                        "bitmap": gltf_spot_falloff(mi, light["inner_cone_deg"], light["outer_cone_deg"]),
+                        "raw": True,
+                        "filter_type": "bilinear",
+                    },
                 }
     return d
 

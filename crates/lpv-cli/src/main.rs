@@ -359,7 +359,8 @@ enum Toggle {
 /// What is rendered and from where: shared by `render` and `export`.
 #[derive(clap::Args)]
 pub(crate) struct SceneArgs {
-    /// A built-in scene (cornell, atrium) or a glTF 2.0 file (.gltf, .glb).
+    /// A built-in scene (cornell, atrium, thin-wall, cornell-spot, cornell-point) or a glTF 2.0
+    /// file (.gltf, .glb).
     #[arg(default_value = "cornell")]
     pub(crate) scene: String,
     /// Camera position X,Y,Z (m); with --target, replaces the scene's camera.

@@ -143,6 +143,25 @@ fn builtin_atrium_against_its_reference() {
     assert!((0.67..=1.5).contains(&e), "indirect energy ratio {e}");
 }
 
+/// The box lit by a spot light and by a point light (issue 12) against their path-traced
+/// references (tools/reference/cornell-spot and cornell-point, made with glTF's spot falloff):
+/// direct energy within 3 %, indirect energy 0.67 to 1.5, and the indirect error guarded at its
+/// recorded figure (spot 29.0 %, point 24.1 %).
+#[test]
+fn spot_and_point_lit_boxes_against_their_references() {
+    for (name, recorded) in [("cornell-spot", 0.290), ("cornell-point", 0.241)] {
+        let m = render_and_compare(name, &[name], &builtin_reference(name));
+        println!("{name}: {m}");
+        let e = m["direct"]["energy"]["luminance"].as_f64().unwrap();
+        assert!((0.97..=1.03).contains(&e), "{name}: direct energy ratio {e}");
+        let ie = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
+        assert!((0.67..=1.5).contains(&ie), "{name}: indirect energy ratio {ie}");
+        assert_eq!(m["indirect"]["non_finite"], 0);
+        let imae = m["indirect"]["rel_mae"].as_f64().unwrap();
+        assert!(imae <= recorded + 0.05, "{name}: indirect rel MAE {imae:.3} rose more than 5 points above {recorded}");
+    }
+}
+
 /// Three cascades on the atrium's shaded gallery (issue 11): no worse than one volume overall,
 /// and better on the right 30 % of the image (the near wall and floor, which the finest cascade
 /// lights). Recorded (tools/cascades.sh): overall 38.5 % -> 34.9 %, right 30 % 27.8 % -> 20.2 %.

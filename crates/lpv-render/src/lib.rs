@@ -172,8 +172,8 @@ struct Sun {
 }
 
 /// One perspective RSM of a spot or point light: its bounce light enters the volume (its direct
-/// light is `render.direct`'s, unshadowed). A spot light has one, along its axis; a point light
-/// six, a cube map (one per face, 90 degrees, no falloff).
+/// light is `render.direct`'s, shadowed by its own layers). A spot light has one, along its
+/// axis; a point light six, a cube map (one per face, 90 degrees, no falloff).
 #[derive(Clone, Copy)]
 struct PunctualView {
     position: Vec3,

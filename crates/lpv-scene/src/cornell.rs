@@ -105,9 +105,57 @@ pub(crate) fn cornell() -> Scene {
     }
 }
 
+fn cornell_without_front() -> Scene {
+    let mut s = cornell();
+    s.meshes.retain(|m| m.name != "front_wall");
+    s
+}
+
+/// The built-in `cornell-spot`: the same box lit by a spot light instead of the sun, hung under
+/// the ceiling above the short block and aimed down at the floor beside the red wall (4 W/sr on
+/// its axis, cones of 25 and 35 degrees): its bounce light is red on the floor and the tall
+/// block, white elsewhere. The front wall is left out (the box is open towards the camera):
+/// the path tracer, which cannot cull a face for the camera alone, sees the same box.
+pub(crate) fn cornell_spot() -> Scene {
+    let mut s = cornell_without_front();
+    s.name = "cornell-spot".into();
+    s.lights = vec![Light::Spot {
+        name: "spot".into(),
+        position: Vec3::new(0.2, 0.95, 0.1),
+        direction: Vec3::new(-0.55, -1.0, -0.05).normalize(),
+        intensity: Vec3::splat(4.0),
+        inner_cone: 25f32.to_radians(),
+        outer_cone: 35f32.to_radians(),
+    }];
+    s
+}
+
+/// The built-in `cornell-point`: the same box lit by a point light of 1 W/sr (4 pi W) under the
+/// middle of the ceiling; some of its light leaves through the ceiling opening and the open
+/// front (as in `cornell-spot`).
+pub(crate) fn cornell_point() -> Scene {
+    let mut s = cornell_without_front();
+    s.name = "cornell-point".into();
+    s.lights = vec![Light::Point { name: "bulb".into(), position: Vec3::new(0.1, 0.85, 0.05), intensity: Vec3::ONE }];
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_spot_and_point_variants_are_valid_and_lit_from_inside() {
+        for s in [cornell_spot(), cornell_point()] {
+            s.validate().unwrap();
+            let (lo, hi) = s.bounds().unwrap();
+            let p = match &s.lights[..] {
+                [Light::Spot { position, .. }] | [Light::Point { position, .. }] => *position,
+                other => panic!("{}: lights {other:?}", s.name),
+            };
+            assert!(p.cmpgt(lo).all() && p.cmplt(hi).all() && p.y < 1.0, "{}: light at {p}", s.name);
+        }
+    }
 
     #[test]
     fn cornell_is_valid_and_about_one_metre() {

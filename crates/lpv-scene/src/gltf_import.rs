@@ -136,6 +136,9 @@ pub fn import(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(
             let color = Vec3::from(light.color());
             let intensity = light.intensity();
             let name = light.name().map(str::to_string).unwrap_or_else(|| format!("light{}", light.index()));
+            if light.range().is_some() {
+                warn("light ranges (KHR_lights_punctual `range`) are not supported yet: every light reaches the whole scene".into());
+            }
             match light.kind() {
                 gltf::khr_lights_punctual::Kind::Directional => {
                     let d = world_from_node.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
@@ -163,9 +166,6 @@ pub fn import(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(
         for child in children.into_iter().rev() {
             stack.push((child, world_from_node, depth + 1));
         }
-    }
-    if scene.lights.iter().any(|l| !matches!(l, Light::Directional { .. })) {
-        warn("point and spot lights give direct light (unshadowed) but no indirect light yet".into());
     }
     scene.validate().map_err(|e| err(path, e.to_string()))?;
     Ok((scene, warnings))

@@ -151,7 +151,7 @@ pub enum SceneError {
 }
 
 /// Names of the built-in procedural scenes.
-pub const BUILTIN: &[&str] = &["cornell", "atrium", "thin-wall"];
+pub const BUILTIN: &[&str] = &["cornell", "atrium", "thin-wall", "cornell-spot", "cornell-point"];
 
 impl Scene {
     /// A glTF 2.0 file (.gltf or .glb), with the things it skipped.
@@ -174,6 +174,8 @@ impl Scene {
             "cornell" => cornell::cornell(),
             "atrium" => atrium::atrium(),
             "thin-wall" => thin_wall::thin_wall(),
+            "cornell-spot" => cornell::cornell_spot(),
+            "cornell-point" => cornell::cornell_point(),
             _ => return Err(SceneError::Unknown { name: name.to_string() }),
         };
         scene.validate()?;
