@@ -85,6 +85,8 @@ def scene_dict(mi, folder, desc, width, height, seed_offset=0, coverage=False, s
         d[f"shape_{i}"] = shape
     if not coverage:
         for i, light in enumerate(desc["lights"]):
+            if light.get("range") is not None:
+                sys.exit(f"error: light {i} has a range ({light['range']} m); Mitsuba has no range window")
             if light["type"] == "directional":
                 d[f"light_{i}"] = {"type": "directional", "direction": light["direction"], "irradiance": {"type": "rgb", "value": light["irradiance"]}}
             elif light["type"] == "point":

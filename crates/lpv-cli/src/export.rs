@@ -91,11 +91,15 @@ pub fn write(scene: &Scene, camera: Option<&Camera>, dir: &Path) -> Result<()> {
             Light::Directional { direction, irradiance, .. } => {
                 json!({ "type": "directional", "direction": direction.to_array(), "irradiance": irradiance.to_array() })
             }
-            Light::Point { position, intensity, .. } => {
-                json!({ "type": "point", "position": position.to_array(), "intensity": intensity.to_array() })
-            }
-            Light::Spot { position, direction, intensity, inner_cone, outer_cone, .. } => json!({
+            Light::Point { position, intensity, range, .. } => json!({
+                "type": "point",
+                "position": position.to_array(),
+                "intensity": intensity.to_array(),
+                "range": range.is_finite().then_some(*range),
+            }),
+            Light::Spot { position, direction, intensity, inner_cone, outer_cone, range, .. } => json!({
                 "type": "spot",
+                "range": range.is_finite().then_some(*range),
                 "position": position.to_array(),
                 "direction": direction.to_array(),
                 "intensity": intensity.to_array(),

@@ -60,18 +60,18 @@ impl GpuPunctual {
     pub fn from_light(l: &Light) -> Option<Self> {
         match l {
             Light::Directional { .. } => None,
-            Light::Point { position, intensity, .. } => Some(Self {
+            Light::Point { position, intensity, range, .. } => Some(Self {
                 position: position.extend(0.0).to_array(),
                 direction: [0.0, -1.0, 0.0, 0.0],
                 intensity: intensity.extend(0.0).to_array(),
-                cone: [-1.0, -1.0, 0.0, 0.0],
+                cone: [-1.0, -1.0, 1.0 / range, 0.0],
                 shadow: [0.0; 4],
             }),
-            Light::Spot { position, direction, intensity, inner_cone, outer_cone, .. } => Some(Self {
+            Light::Spot { position, direction, intensity, inner_cone, outer_cone, range, .. } => Some(Self {
                 position: position.extend(1.0).to_array(),
                 direction: direction.extend(0.0).to_array(),
                 intensity: intensity.extend(0.0).to_array(),
-                cone: [outer_cone.cos(), inner_cone.cos(), 0.0, 0.0],
+                cone: [outer_cone.cos(), inner_cone.cos(), 1.0 / range, 0.0],
                 shadow: [0.0; 4],
             }),
         }
@@ -143,6 +143,7 @@ impl DirectPass {
             name: String::new(),
             position: Vec3::ZERO,
             intensity: Vec3::ZERO,
+            range: f32::INFINITY,
         })
         .expect("a point light")];
         let punctual_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {

@@ -29,7 +29,7 @@ struct Punctual {
     direction: vec4<f32>,
     // rgb: radiant intensity (W/sr), on the axis for spots.
     intensity: vec4<f32>,
-    // x: cos(outer cone), y: cos(inner cone).
+    // x: cos(outer cone), y: cos(inner cone), z: 1 / range (0: infinite).
     cone: vec4<f32>,
     // x: its first shadow-map layer, y: its layers (0: unshadowed, 1: a spot, 6: a point
     // light's cube), z: a texel's edge over the distance from the light (2 tan(fov / 2) / size).
@@ -84,6 +84,13 @@ fn layer_visibility(layer: u32, clip: vec4<f32>) -> f32 {
     return v / 9.0;
 }
 
+// KHR_lights_punctual's recommended window of a light's range at distance^2 d2:
+// clamp(1 - (d / range)^4, 0, 1) (lpv_render::range_window).
+fn range_window(d2: f32, inv_range: f32) -> f32 {
+    let q = d2 * inv_range * inv_range;
+    return clamp(1.0 - q * q, 0.0, 1.0);
+}
+
 // A point or spot light's shadow at p (normal n): its layer (a point light's cube face: the
 // dominant axis of p - light), looked up 1.5 texels off the surface along n, a texel's edge
 // being its angular size times the distance.
@@ -118,7 +125,7 @@ fn punctual_irradiance(l: Punctual, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     if cos_theta <= 0.0 {
         return vec3<f32>(0.0);
     }
-    var e = l.intensity.rgb * cos_theta / d2 * punctual_visibility(l, p, n);
+    var e = l.intensity.rgb * cos_theta / d2 * range_window(d2, l.cone.z) * punctual_visibility(l, p, n);
     if l.position.w == 1.0 {
         // KHR_lights_punctual's falloff (lpv_render::spot_falloff; its ramp at least 0.001 wide).
         let cd = dot(-w, l.direction.xyz);

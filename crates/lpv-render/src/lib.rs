@@ -15,7 +15,7 @@ mod shadow;
 pub mod views;
 
 pub use composite::aces_fitted;
-pub use views::spot_falloff;
+pub use views::{range_window, spot_falloff};
 
 use glam::{Mat4, Vec3};
 use lpv::cascade::PlaceInputs;
@@ -182,6 +182,7 @@ struct PunctualView {
     cos_inner: f32,
     cos_outer: f32,
     fov: f32,
+    inv_range: f32,
 }
 
 impl PunctualView {
@@ -189,17 +190,18 @@ impl PunctualView {
     fn of(light: &Light) -> Vec<Self> {
         match light {
             Light::Directional { .. } => Vec::new(),
-            Light::Spot { position, direction, intensity, inner_cone, outer_cone, .. } => vec![Self {
+            Light::Spot { position, direction, intensity, inner_cone, outer_cone, range, .. } => vec![Self {
                 position: *position,
                 axis: direction.normalize(),
                 intensity: *intensity,
                 cos_inner: inner_cone.cos(),
                 cos_outer: outer_cone.cos(),
                 fov: 2.0 * outer_cone,
+                inv_range: 1.0 / range,
             }],
             // The cube's faces: every direction lies in exactly one face's 90-degree square. The
             // falloff of a cone of half-angle 90 degrees is 1 wherever cos > 0.001 (all of a face).
-            Light::Point { position, intensity, .. } => {
+            Light::Point { position, intensity, range, .. } => {
                 [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z]
                     .map(|axis| Self {
                         position: *position,
@@ -208,6 +210,7 @@ impl PunctualView {
                         cos_inner: 0.0,
                         cos_outer: 0.0,
                         fov: std::f32::consts::FRAC_PI_2,
+                        inv_range: 1.0 / range,
                     })
                     .to_vec()
             }
@@ -576,8 +579,8 @@ impl Renderer {
                 spot.position,
                 spot.axis,
                 spot.intensity,
-                spot.cos_inner,
-                spot.cos_outer,
+                (spot.cos_inner, spot.cos_outer),
+                spot.inv_range,
             );
             if redraw(&self.drawn_spot[i], &u) {
                 queue.write_buffer(&self.spot_rsms[i].view.buffer, 0, bytemuck::bytes_of(&u));

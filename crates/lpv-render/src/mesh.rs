@@ -31,21 +31,23 @@ impl ViewUniforms {
     }
 
     /// A spot light's perspective view from `position` along its unit `axis`: `intensity` on the
-    /// axis (W/sr), the cone angles' cosines.
+    /// axis (W/sr), the cone angles' cosines `(inner, outer)`, the reciprocal of its range (0:
+    /// infinite).
     pub fn spot(
         clip_from_world: Mat4,
         position: Vec3,
         axis: Vec3,
         intensity: Vec3,
-        cos_inner: f32,
-        cos_outer: f32,
+        cone: (f32, f32),
+        inv_range: f32,
     ) -> Self {
+        let (cos_inner, cos_outer) = cone;
         Self {
             clip_from_world: clip_from_world.to_cols_array_2d(),
             towards_viewer: position.extend(0.0).to_array(),
             irradiance: intensity.extend(1.0).to_array(),
             spot_axis: axis.extend(cos_outer).to_array(),
-            spot_cone: [cos_inner, 0.0, 0.0, 0.0],
+            spot_cone: [cos_inner, inv_range, 0.0, 0.0],
         }
     }
 

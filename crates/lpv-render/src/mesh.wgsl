@@ -10,7 +10,8 @@ struct View {
     // w = 0), or a spot light's radiant intensity on its axis (W/sr; w = 1).
     irradiance: vec4<f32>,
     // A spot light's RSM (irradiance.w = 1): its unit axis (xyz) and the cosine of its outer
-    // cone angle (w); the cosine of its inner cone angle (x).
+    // cone angle (w); the cosine of its inner cone angle (x) and the reciprocal of its range (y; 0:
+    // infinite).
     spot_axis: vec4<f32>,
     spot_cone: vec4<f32>,
 }

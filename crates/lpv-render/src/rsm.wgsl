@@ -3,7 +3,8 @@
 // - a directional light's (orthographic): albedo * E_perp, times the texel's area perpendicular
 //   to the light (the flux scale) the texel's flux;
 // - a spot light's (perspective along its axis, flux scale the solid angle of a texel on the
-//   axis, Omega_0): albedo * I * falloff * cos^3(alpha), alpha the angle off the axis. A texel's
+//   axis, Omega_0): albedo * I * falloff * window * cos^3(alpha), alpha the angle off the axis,
+//   window the range's. A texel's
 //   solid angle is Omega_0 cos^3(alpha), and all the power I * falloff * Omega that leaves the
 //   light through it lands on the surface it sees, whatever that surface's slope.
 // Prepended: mesh.wgsl.
@@ -29,7 +30,10 @@ fn fs_rsm(in: VertexOut) -> RsmOut {
     if view.irradiance.w == 1.0 {
         to_light = normalize(view.towards_viewer.xyz - in.world);
         let cd = dot(-to_light, view.spot_axis.xyz);
-        power *= spot_falloff(cd, view.spot_cone.x, view.spot_axis.w) * cd * cd * cd;
+        let d = view.towards_viewer.xyz - in.world;
+        let q = dot(d, d) * view.spot_cone.y * view.spot_cone.y;
+        // KHR_lights_punctual's range window (lpv_render::range_window).
+        power *= spot_falloff(cd, view.spot_cone.x, view.spot_axis.w) * cd * cd * cd * clamp(1.0 - q * q, 0.0, 1.0);
     }
     // A surface seen edge-on or from behind reflects nothing (single-sided back faces are culled).
     let lit = select(0.0, 1.0, dot(n, to_light) > 0.0);

@@ -211,6 +211,12 @@ pub fn spot_view(position: Vec3, axis: Vec3, fov: f32, cover: &[Vec3], resolutio
     LightView { clip_from_world, texel_area: texel * texel, texel_size: texel * far }
 }
 
+/// KHR_lights_punctual's recommended window of a light's `range` at `distance`:
+/// `clamp(1 - (d / range)^4, 0, 1)`, 1 for an infinite range (the shaders compute the same).
+pub fn range_window(distance: f32, range: f32) -> f32 {
+    (1.0 - (distance / range).powi(4)).clamp(0.0, 1.0)
+}
+
 /// KHR_lights_punctual's spot falloff at the cosine `cd` off the axis, between the cosines of the
 /// inner and outer cone angles: `t^2`, `t` the linear ramp from the outer cone (0) to the inner
 /// one (1), its width at least 0.001 as the specification writes it. The shaders (`direct.wgsl`,

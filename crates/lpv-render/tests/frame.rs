@@ -267,7 +267,12 @@ fn point_and_spot_lights_follow_the_inverse_square_law() {
             &floor_scene(floor_quad(false), Material::diffuse("floor", Vec3::splat(0.5), false), light, vec![]),
         )
     };
-    let point = lit(Light::Point { name: "p".into(), position: Vec3::new(0.0, h, 0.0), intensity: Vec3::splat(20.0) });
+    let point = lit(Light::Point {
+        name: "p".into(),
+        position: Vec3::new(0.0, h, 0.0),
+        intensity: Vec3::splat(20.0),
+        range: f32::INFINITY,
+    });
     let want = 0.5 * 20.0 / (h * h) / std::f32::consts::PI;
     assert!((point - want).abs() < 2e-3 * want, "point light: {point} want {want}");
     // A spot aimed straight down lights the centre like the point light; aimed away, not at all.
@@ -279,6 +284,7 @@ fn point_and_spot_lights_follow_the_inverse_square_law() {
             intensity: Vec3::splat(20.0),
             inner_cone: 0.3,
             outer_cone: 0.5,
+            range: f32::INFINITY,
         })
     };
     assert!((spot(Vec3::NEG_Y) - want).abs() < 2e-3 * want);
@@ -571,6 +577,7 @@ fn a_spot_lights_rsm_carries_the_flux_it_emits_in_its_cone() {
         intensity: Vec3::splat(intensity),
         inner_cone: inner,
         outer_cone: outer,
+        range: f32::INFINITY,
     };
     let scene = floor_scene(floor, lpv_scene::Material::diffuse("white", Vec3::ONE, true), spot, vec![]);
     let mut r = Renderer::new(&ctx, &scene, &small()).unwrap();
@@ -609,6 +616,7 @@ fn a_point_lights_cube_of_rsms_injects_the_flux_it_emits() {
         name: "bulb".into(),
         position: Vec3::new(0.2, 0.1, -0.3),
         intensity: Vec3::splat(intensity),
+        range: f32::INFINITY,
     };
     let mut scene = floor_scene(room, lpv_scene::Material::diffuse("white", Vec3::ONE, true), light, vec![]);
     scene.cameras = vec![Some(lpv_scene::Camera {
@@ -663,7 +671,12 @@ fn spot_and_point_lights_cast_shadows() {
         r.read_images(&ctx).unwrap().direct
     };
     let lights = [
-        Light::Point { name: "p".into(), position: Vec3::new(0.0, h, 0.0), intensity: Vec3::splat(20.0) },
+        Light::Point {
+            name: "p".into(),
+            position: Vec3::new(0.0, h, 0.0),
+            intensity: Vec3::splat(20.0),
+            range: f32::INFINITY,
+        },
         Light::Spot {
             name: "s".into(),
             position: Vec3::new(0.0, h, 0.0),
@@ -671,6 +684,7 @@ fn spot_and_point_lights_cast_shadows() {
             intensity: Vec3::splat(20.0),
             inner_cone: 0.6,
             outer_cone: 0.8,
+            range: f32::INFINITY,
         },
     ];
     for light in lights {
@@ -700,4 +714,38 @@ fn spot_and_point_lights_cast_shadows() {
             open[side][1]
         );
     }
+}
+
+/// KHR_lights_punctual's range: a point light 1.5 m above the floor with a 2 m range lights the
+/// floor's centre `1 - (1.5 / 2)^4` as brightly as without it; with a 1 m range the floor lies
+/// beyond it, gets no direct light and injects no bounce light.
+#[test]
+fn a_lights_range_windows_its_direct_and_bounce_light() {
+    use lpv_scene::{Light, Material};
+    let ctx = gpu();
+    let h = 1.5f32;
+    let scene = |range: f32| {
+        floor_scene(
+            floor_quad(false),
+            Material::diffuse("floor", Vec3::splat(0.5), false),
+            Light::Point { name: "p".into(), position: Vec3::new(0.0, h, 0.0), intensity: Vec3::splat(20.0), range },
+            vec![],
+        )
+    };
+    let free = 0.5 * 20.0 / (h * h) / std::f32::consts::PI;
+    let windowed = centre_direct(&ctx, &scene(2.0));
+    let want = free * lpv_render::range_window(h, 2.0);
+    assert!((want - free * (1.0 - (h / 2.0).powi(4))).abs() < 1e-6);
+    assert!((windowed - want).abs() < 2e-3 * want, "range 2 m: {windowed}, want {want}");
+    assert_eq!(centre_direct(&ctx, &scene(1.0)), 0.0);
+    let mut r = Renderer::new(&ctx, &scene(1.0), &small()).unwrap();
+    r.render(&ctx, None).unwrap();
+    let v: Vec<f32> =
+        bytemuck::pod_collect_to_vec(&ctx.read_buffer(r.cascades().levels()[0].injection_buffer()).unwrap());
+    assert!(v.iter().all(|&x| x == 0.0), "a light whose range ends above the floor injected light");
+    let mut r = Renderer::new(&ctx, &scene(2.0), &small()).unwrap();
+    r.render(&ctx, None).unwrap();
+    let v: Vec<f32> =
+        bytemuck::pod_collect_to_vec(&ctx.read_buffer(r.cascades().levels()[0].injection_buffer()).unwrap());
+    assert!(v.iter().any(|&x| x > 0.0), "within its range the light injects nothing");
 }

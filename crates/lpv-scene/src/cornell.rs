@@ -126,6 +126,7 @@ pub(crate) fn cornell_spot() -> Scene {
         intensity: Vec3::splat(4.0),
         inner_cone: 25f32.to_radians(),
         outer_cone: 35f32.to_radians(),
+        range: f32::INFINITY,
     }];
     s
 }
@@ -136,7 +137,12 @@ pub(crate) fn cornell_spot() -> Scene {
 pub(crate) fn cornell_point() -> Scene {
     let mut s = cornell_without_front();
     s.name = "cornell-point".into();
-    s.lights = vec![Light::Point { name: "bulb".into(), position: Vec3::new(0.1, 0.85, 0.05), intensity: Vec3::ONE }];
+    s.lights = vec![Light::Point {
+        name: "bulb".into(),
+        position: Vec3::new(0.1, 0.85, 0.05),
+        intensity: Vec3::ONE,
+        range: f32::INFINITY,
+    }];
     s
 }
 

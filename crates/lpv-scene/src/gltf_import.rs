@@ -136,9 +136,7 @@ pub fn import(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(
             let color = Vec3::from(light.color());
             let intensity = light.intensity();
             let name = light.name().map(str::to_string).unwrap_or_else(|| format!("light{}", light.index()));
-            if light.range().is_some() {
-                warn("light ranges (KHR_lights_punctual `range`) are not supported yet: every light reaches the whole scene".into());
-            }
+            let range = light.range().unwrap_or(f32::INFINITY);
             match light.kind() {
                 gltf::khr_lights_punctual::Kind::Directional => {
                     let d = world_from_node.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
@@ -146,7 +144,7 @@ pub fn import(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(
                 }
                 gltf::khr_lights_punctual::Kind::Point => {
                     let position = world_from_node.transform_point3(Vec3::ZERO);
-                    scene.lights.push(Light::Point { name, position, intensity: color * intensity });
+                    scene.lights.push(Light::Point { name, position, intensity: color * intensity, range });
                 }
                 gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => {
                     let position = world_from_node.transform_point3(Vec3::ZERO);
@@ -158,6 +156,7 @@ pub fn import(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(
                         intensity: color * intensity,
                         inner_cone: inner_cone_angle,
                         outer_cone: outer_cone_angle,
+                        range,
                     });
                 }
             }

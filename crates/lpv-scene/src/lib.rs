@@ -105,10 +105,20 @@ pub enum Light {
     /// intensity times colour, W/m^2 on a surface perpendicular to `direction`.
     Directional { name: String, direction: Vec3, irradiance: Vec3 },
     /// An isotropic point light; `intensity` is radiant intensity times colour (W/sr).
-    Point { name: String, position: Vec3, intensity: Vec3 },
+    /// `range` (m): KHR_lights_punctual's, where its window ends the light; infinite when the
+    /// file gives none.
+    Point { name: String, position: Vec3, intensity: Vec3, range: f32 },
     /// A spot light along `direction` with glTF's smooth falloff between the cone angles
     /// (radians from the axis); `intensity` on the axis, W/sr.
-    Spot { name: String, position: Vec3, direction: Vec3, intensity: Vec3, inner_cone: f32, outer_cone: f32 },
+    Spot {
+        name: String,
+        position: Vec3,
+        direction: Vec3,
+        intensity: Vec3,
+        inner_cone: f32,
+        outer_cone: f32,
+        range: f32,
+    },
 }
 
 impl Light {
@@ -264,9 +274,12 @@ impl Scene {
         for l in &self.lights {
             let ok = match l {
                 Light::Directional { direction, irradiance, .. } => unit(*direction) && non_negative(*irradiance),
-                Light::Point { position, intensity, .. } => position.is_finite() && non_negative(*intensity),
-                Light::Spot { position, direction, intensity, inner_cone, outer_cone, .. } => {
-                    position.is_finite()
+                Light::Point { position, intensity, range, .. } => {
+                    position.is_finite() && non_negative(*intensity) && *range > 0.0
+                }
+                Light::Spot { position, direction, intensity, inner_cone, outer_cone, range, .. } => {
+                    *range > 0.0
+                        && position.is_finite()
                         && unit(*direction)
                         && non_negative(*intensity)
                         && *inner_cone >= 0.0
@@ -338,6 +351,22 @@ mod tests {
         };
         let (lo, hi) = s.bounds().unwrap();
         assert_eq!((lo, hi), (Vec3::new(-1.0, 0.0, 2.0), Vec3::new(1.0, 0.5, 3.0)));
+        s.validate().unwrap();
+    }
+
+    #[test]
+    fn a_light_range_must_be_positive() {
+        for range in [0.0, -1.0, f32::NAN] {
+            let mut s = Scene::builtin("cornell-point").unwrap();
+            if let Light::Point { range: r, .. } = &mut s.lights[0] {
+                *r = range;
+            }
+            assert!(s.validate().is_err(), "range {range} accepted");
+        }
+        let mut s = Scene::builtin("cornell-spot").unwrap();
+        if let Light::Spot { range: r, .. } = &mut s.lights[0] {
+            *r = 3.0;
+        }
         s.validate().unwrap();
     }
 
