@@ -227,13 +227,13 @@ pub struct Renderer {
     /// Per cascade, one RSM per sun covering the cascade's volume; each cascade's RSMs inject
     /// into it alone.
     rsms: Vec<Vec<mesh::SurfacePass>>,
-    spots: Vec<PunctualView>,
-    /// Clip from world of each of `spots`' shadow-map layers (after the suns' in the array).
+    punctual_views: Vec<PunctualView>,
+    /// Clip from world of each of `punctual_views`' shadow layers (after the suns' in the array).
     punctual_shadows: Vec<Mat4>,
     /// One RSM per spot light (covering its cone) and six per point light; every cascade
     /// injects from each.
-    spot_rsms: Vec<mesh::SurfacePass>,
-    drawn_spot: Vec<Option<mesh::ViewUniforms>>,
+    punctual_rsms: Vec<mesh::SurfacePass>,
+    drawn_punctual: Vec<Option<mesh::ViewUniforms>>,
     gbuffer: mesh::SurfacePass,
     lpv: Cascades,
     lpv_bindings: CascadeBindings,
@@ -289,14 +289,14 @@ impl Renderer {
         if suns.len() > Self::MAX_SUNS {
             return Err(RenderError::TooManySuns { count: suns.len(), max: Self::MAX_SUNS });
         }
-        let spots: Vec<PunctualView> = scene.lights.iter().flat_map(PunctualView::of).collect();
-        if spots.len() > Self::MAX_PUNCTUAL_RSMS {
-            return Err(RenderError::TooManyPunctualRsms { count: spots.len(), max: Self::MAX_PUNCTUAL_RSMS });
+        let punctual_views: Vec<PunctualView> = scene.lights.iter().flat_map(PunctualView::of).collect();
+        if punctual_views.len() > Self::MAX_PUNCTUAL_RSMS {
+            return Err(RenderError::TooManyPunctualRsms { count: punctual_views.len(), max: Self::MAX_PUNCTUAL_RSMS });
         }
         // Each spot and point light's shadow layers follow the suns' in the one array, in the
-        // order of `spots`; their views are fixed (the lights do not move).
+        // order of `punctual_views`; their views are fixed (the lights do not move).
         let scene_corners = views::corners(bounds.0, bounds.1);
-        let punctual_shadows: Vec<views::LightView> = spots
+        let punctual_shadows: Vec<views::LightView> = punctual_views
             .iter()
             .map(|v| views::spot_view(v.position, v.axis, v.fov, &scene_corners, settings.shadow_size))
             .collect();
@@ -310,19 +310,23 @@ impl Renderer {
             layer += count;
             punctuals.push(p);
         }
-        settings.check_limits(device, suns.len() + spots.len())?;
+        settings.check_limits(device, suns.len() + punctual_views.len())?;
         let lpv = Cascades::new(device, &settings.lpv, settings.rsm_size, w, h)?;
         let gpu_scene = mesh::GpuScene::new(device, &ctx.queue, scene);
-        let shadow =
-            shadow::ShadowMaps::new(device, &gpu_scene, settings.shadow_size, (suns.len() + spots.len()) as u32);
+        let shadow = shadow::ShadowMaps::new(
+            device,
+            &gpu_scene,
+            settings.shadow_size,
+            (suns.len() + punctual_views.len()) as u32,
+        );
         let rsms: Vec<Vec<mesh::SurfacePass>> = (0..settings.lpv.cascades)
             .map(|_| suns.iter().map(|_| rsm::rsm_pass(device, &gpu_scene, settings.rsm_size)).collect())
             .collect();
-        let spot_rsms: Vec<mesh::SurfacePass> =
-            spots.iter().map(|_| rsm::rsm_pass(device, &gpu_scene, settings.rsm_size)).collect();
+        let punctual_rsms: Vec<mesh::SurfacePass> =
+            punctual_views.iter().map(|_| rsm::rsm_pass(device, &gpu_scene, settings.rsm_size)).collect();
         let gbuffer = gbuffer::gbuffer_pass(device, &gpu_scene, w, h);
         let rsm_inputs: Vec<Vec<RsmInputs>> =
-            rsms.iter().map(|level| level.iter().chain(&spot_rsms).map(rsm_inputs_of).collect()).collect();
+            rsms.iter().map(|level| level.iter().chain(&punctual_rsms).map(rsm_inputs_of).collect()).collect();
         let lpv_bindings = lpv.bind(
             device,
             &rsm_inputs,
@@ -351,10 +355,10 @@ impl Renderer {
             suns,
             shadow,
             rsms,
-            spots,
+            punctual_views,
             punctual_shadows: punctual_shadows.iter().map(|v| v.clip_from_world).collect(),
-            spot_rsms,
-            drawn_spot: Vec::new(),
+            punctual_rsms,
+            drawn_punctual: Vec::new(),
             gbuffer,
             lpv,
             lpv_bindings,
@@ -518,9 +522,9 @@ impl Renderer {
     /// Draw every shadow map and RSM in the next frame even if its view did not change (to time
     /// them, for instance).
     pub fn invalidate_light_maps(&mut self) {
-        self.drawn_shadow = vec![None; self.suns.len() + self.spots.len()];
-        self.drawn_rsm = vec![vec![None; self.suns.len()]; self.placements.len().max(self.rsms.len())];
-        self.drawn_spot = vec![None; self.spots.len()];
+        self.drawn_shadow = vec![None; self.suns.len() + self.punctual_views.len()];
+        self.drawn_rsm = vec![vec![None; self.suns.len()]; self.rsms.len()];
+        self.drawn_punctual = vec![None; self.punctual_views.len()];
     }
 
     /// Encode and submit one frame; with `timer`, every pass it encodes is timed.
@@ -571,8 +575,8 @@ impl Renderer {
         }
         // Each spot's RSM covers its cone up to the farthest corner of the scene, the same for
         // every cascade: drawn again only when the light changes.
-        let mut spot_uniforms = Vec::with_capacity(self.spots.len());
-        for (i, spot) in self.spots.iter().enumerate() {
+        let mut punctual_uniforms = Vec::with_capacity(self.punctual_views.len());
+        for (i, spot) in self.punctual_views.iter().enumerate() {
             let view = views::spot_view(spot.position, spot.axis, spot.fov, &scene_corners, self.settings.rsm_size);
             let u = mesh::ViewUniforms::spot(
                 view.clip_from_world,
@@ -582,11 +586,11 @@ impl Renderer {
                 (spot.cos_inner, spot.cos_outer),
                 spot.inv_range,
             );
-            if redraw(&self.drawn_spot[i], &u) {
-                queue.write_buffer(&self.spot_rsms[i].view.buffer, 0, bytemuck::bytes_of(&u));
-                spot_uniforms.push(Some(u));
+            if redraw(&self.drawn_punctual[i], &u) {
+                queue.write_buffer(&self.punctual_rsms[i].view.buffer, 0, bytemuck::bytes_of(&u));
+                punctual_uniforms.push(Some(u));
             } else {
-                spot_uniforms.push(None);
+                punctual_uniforms.push(None);
             }
             let frame = RsmFrame {
                 world_from_light_clip: view.clip_from_world.inverse(),
@@ -622,7 +626,7 @@ impl Renderer {
                 self.settings.shadow_size,
             ));
         }
-        for (j, (view, m)) in self.spots.iter().zip(&self.punctual_shadows).enumerate() {
+        for (j, (view, m)) in self.punctual_views.iter().zip(&self.punctual_shadows).enumerate() {
             let layer = self.suns.len() + j;
             let u = mesh::ViewUniforms::perspective(*m, view.position);
             if redraw(&self.drawn_shadow[layer], &u) {
@@ -671,9 +675,9 @@ impl Renderer {
                 }
             }
         }
-        for (i, drawn) in spot_uniforms.iter().enumerate() {
+        for (i, drawn) in punctual_uniforms.iter().enumerate() {
             if drawn.is_some() {
-                self.spot_rsms[i].encode(&mut enc, &self.scene, timer.as_deref_mut().and_then(|t| t.render(l_rsm)));
+                self.punctual_rsms[i].encode(&mut enc, &self.scene, timer.as_deref_mut().and_then(|t| t.render(l_rsm)));
                 passes.push(l_rsm);
             }
         }
@@ -695,7 +699,7 @@ impl Renderer {
                 *drawn = new.or(*drawn);
             }
         }
-        for (drawn, new) in self.drawn_spot.iter_mut().zip(spot_uniforms) {
+        for (drawn, new) in self.drawn_punctual.iter_mut().zip(punctual_uniforms) {
             *drawn = new.or(*drawn);
         }
         self.last_passes = passes;
