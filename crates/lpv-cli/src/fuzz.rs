@@ -134,6 +134,7 @@ const VALUED: &[&str] = &[
     "--propagation",
     "--transport",
     "--sweep-bins",
+    "--temporal",
     "--lookup-offset",
     "--occlusion",
     "--occlusion-model",

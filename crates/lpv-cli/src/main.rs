@@ -203,6 +203,11 @@ pub(crate) struct TechniqueArgs {
     /// Bins per cube-face side of --transport sweep (2, 4 or 6). Default: the preset's.
     #[arg(long)]
     sweep_bins: Option<u32>,
+    /// The sweep's temporal jitter: the history's time constant in frames while the scene
+    /// changes (0 to 256; 0: no jitter, each frame alone with its ray effect). A still scene
+    /// averages every frame; `lpv render` renders --frames + 1 of them. Default: the preset's.
+    #[arg(long)]
+    temporal: Option<u32>,
     /// Cells in front of each surface, along its normal, at which the volume is read (0 to 2).
     /// Default: the preset's.
     #[arg(long, allow_hyphen_values = true)]
@@ -340,6 +345,7 @@ impl TechniqueArgs {
                 Some(TransportArg::Sweep) => lpv::Transport::Sweep,
             },
             sweep_bins: self.sweep_bins.unwrap_or(base.sweep_bins),
+            temporal_window: self.temporal.unwrap_or(base.temporal_window),
             lookup_offset_cells: self.lookup_offset.unwrap_or(base.lookup_offset_cells),
             multiple_bounces: on(self.multiple_bounces, base.multiple_bounces),
             light_shift_cells: self.light_shift.unwrap_or(base.light_shift_cells),
@@ -432,6 +438,7 @@ fn settings_json(s: &lpv::Settings) -> serde_json::Value {
             lpv::Transport::Sweep => "sweep",
         },
         "sweep_bins": s.sweep_bins,
+        "temporal_window": s.temporal_window,
         "lookup_offset_cells": s.lookup_offset_cells,
         "multiple_bounces": s.multiple_bounces,
         "normal_shift_cells": s.normal_shift_cells,

@@ -1188,6 +1188,11 @@ impl Renderer {
                 frames.push(frame);
             }
         }
+        // A light map drawn again means its light changed (the sweep's history follows it;
+        // moves of a sun's view it sees by itself, a spot's or a point's intensity it does not).
+        if rsm_uniforms.iter().flatten().chain(&punctual_uniforms).any(Option::is_some) {
+            self.lpv.note_change();
+        }
         let mut gpu_suns = Vec::with_capacity(self.suns.len());
         let mut shadow_uniforms = Vec::with_capacity(self.suns.len());
         for (i, sun) in self.suns.iter().enumerate() {

@@ -265,6 +265,16 @@ impl Cascades {
         self.levels.last().expect("at least one cascade")
     }
 
+    /// [`Lpv::reset_history`] of every cascade.
+    pub fn reset_history(&self) {
+        self.levels.iter().for_each(Lpv::reset_history);
+    }
+
+    /// [`Lpv::note_change`] of every cascade.
+    pub fn note_change(&self) {
+        self.levels.iter().for_each(Lpv::note_change);
+    }
+
     /// [`Lpv::set_cached_lights`] of every cascade: each holds the lights as it holds VPLs,
     /// the finest cascade (whose cells bound the lights' range) those in its box.
     pub fn set_cached_lights(

@@ -146,6 +146,16 @@ pub struct Settings {
     /// exactly along an axis, where its beams would never spread (the bilinear carry of a
     /// zero shift is the identity); measured in docs/results.md, "Reach", against 2 to 6.
     pub sweep_bins: u32,
+    /// Temporal jitter of [`Transport::Sweep`] (docs/technique.md, section 4e): each frame
+    /// carries every bin's light along one direction sampled within the bin (16 frames cover
+    /// each bin's 4 x 4 strata) and the volume the lookup reads is the blend of the frames, so
+    /// the beams of the bins' directions (the ray effect) fill in. This is the blend's time
+    /// constant in frames while the scene changes: a light, the camera or the volume that moves
+    /// reaches 90 % of its new light within `ln 0.1 / ln(1 - 1 / window)` frames (22 at the
+    /// default 10); a still scene then averages every frame (up to 256). Higher: less flicker
+    /// while things move, slower to follow them. 0: no jitter and no history (each frame
+    /// alone, with its ray effect: what CPU references of one frame compare against).
+    pub temporal_window: u32,
     /// Nested cascades (N.6.4), 1 to [`MAX_CASCADES`]: volumes of `grid_resolution^3` cells,
     /// each with twice the cell size of the one inside it, placed by the caller
     /// ([`cascade::place`] gives the renderer's rule) and combined by [`Cascades`]. Higher:
@@ -167,6 +177,9 @@ pub struct Settings {
     /// so caching only smaller ones gains nothing).
     pub light_cache_cells: f32,
 }
+
+/// The longest [`Settings::temporal_window`]: frames.
+pub const MAX_TEMPORAL_WINDOW: u32 = 256;
 
 /// The most nested cascades [`Settings::cascades`] allows.
 pub const MAX_CASCADES: u32 = cascade::MAX_CASCADES as u32;
@@ -226,6 +239,7 @@ impl Settings {
             propagation_kernel: PropagationKernel::Auto,
             transport: Transport::Propagation,
             sweep_bins: 4,
+            temporal_window: 0,
             lookup_offset_cells: 0.0,
             cascades: 1,
             cascade_blend_cells: 2.0,
@@ -239,6 +253,7 @@ impl Settings {
                 dampening: true,
                 transport: Transport::Sweep,
                 sweep_bins: 4,
+                temporal_window: 10,
                 lookup_offset_cells: 0.5,
                 ..paper
             },
@@ -265,6 +280,9 @@ impl Settings {
         }
         if self.multiple_bounces && self.transport == Transport::Sweep {
             return Err(LpvError::SweepBounces);
+        }
+        if self.temporal_window > MAX_TEMPORAL_WINDOW {
+            return Err(LpvError::TemporalWindow(self.temporal_window));
         }
         if !(1..=16).contains(&self.geometry_camera_downsample) {
             return Err(LpvError::CameraDownsample(self.geometry_camera_downsample));
@@ -382,6 +400,8 @@ pub enum LpvError {
     SweepBins(u32),
     #[error("multiple bounces need the propagation transport (the sweep carries one bounce)")]
     SweepBounces,
+    #[error("temporal window {0} frames is out of range (0 to 256; 0 turns the sweep's jitter off)")]
+    TemporalWindow(u32),
     #[error("{0} cascades is out of range (1 to {MAX_CASCADES})")]
     Cascades(u32),
     #[error("cascade blend band {cells} cells is out of range (0.5 to {max}, a quarter of the grid)")]
@@ -414,6 +434,21 @@ pub struct FrameParams<'a> {
     pub rsms: &'a [RsmFrame],
     /// Inverse of the camera's view-projection (clip depth 0..1) for the G-buffer.
     pub world_from_clip: Mat4,
+}
+
+impl FrameParams<'_> {
+    /// Every value of the frame that the volume's light depends on but its placement: the
+    /// lights' views and scales, and the camera's (whose surfels block light).
+    fn key(&self) -> Vec<f32> {
+        let mut key: Vec<f32> = self.world_from_clip.to_cols_array().to_vec();
+        for r in self.rsms {
+            key.extend(r.world_from_light_clip.to_cols_array());
+            key.extend(r.light.to_array());
+            key.extend(r.irradiance.to_array());
+            key.push(r.flux_scale);
+        }
+        key
+    }
 }
 
 /// Bind groups that tie the volume to one set of renderer textures; remake after a resize.
@@ -493,6 +528,13 @@ pub struct Lpv {
     ring: Option<Ring>,
     /// Small point lights cached in the volume ([`Lpv::set_cached_lights`]); built on first use.
     lights: Option<CachedLights>,
+    /// What the last frame's light depended on ([`FrameParams::key`]), to tell the sweep's
+    /// history whether the scene changed.
+    last_frame: std::sync::Mutex<Option<Vec<f32>>>,
+    /// [`Lpv::reset_history`] was called: the next frame starts a new history.
+    reset: std::sync::atomic::AtomicBool,
+    /// [`Lpv::note_change`] was called: the next frame's light differs from the last's.
+    noted_change: std::sync::atomic::AtomicBool,
 }
 
 /// The cached lights of one volume: their buffer and the pass over the main and ring volumes.
@@ -596,6 +638,7 @@ impl TransportPass {
                 device,
                 n,
                 settings.sweep_bins,
+                settings.temporal_window,
                 settings.geometry_volume,
                 settings.dampening,
                 a,
@@ -607,10 +650,11 @@ impl TransportPass {
         }
     }
 
-    fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform) {
+    /// `changed`, `reset`: see [`sweep::Sweep::prepare`] (the propagation keeps no history).
+    fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, changed: bool, reset: bool) {
         match self {
             Self::Propagate(p) => p.prepare(queue, grid),
-            Self::Sweep(s) => s.prepare(queue, grid),
+            Self::Sweep(s) => s.prepare(queue, grid, changed, reset),
         }
     }
 
@@ -618,6 +662,15 @@ impl TransportPass {
         match self {
             Self::Propagate(p) => p.dispatch(pass, iterations),
             Self::Sweep(s) => s.dispatch(pass),
+        }
+    }
+
+    /// The sweep's resolve once more, when it blends with a history: after the cached lights
+    /// added to the sum (it reads the history the last frame wrote, so running it twice writes
+    /// the same).
+    fn resolve_history(&self, pass: &mut wgpu::ComputePass) {
+        if let Self::Sweep(s) = self {
+            s.dispatch_resolve_with_history(pass);
         }
     }
 
@@ -723,6 +776,9 @@ impl Lpv {
             volume_views,
             ring,
             lights: None,
+            last_frame: std::sync::Mutex::new(None),
+            reset: std::sync::atomic::AtomicBool::new(false),
+            noted_change: std::sync::atomic::AtomicBool::new(false),
         };
         let first = lpv.make_chain(device, 0);
         let _ = lpv.chains[0].set(first);
@@ -794,6 +850,8 @@ impl Lpv {
             Transport::Sweep => {
                 let state = sweep::state_bytes(n, settings.sweep_bins);
                 list.push(Allocation::Buffer { label: "lpv.sweep.state.x/y", bytes: state });
+                let history = sweep::history_bytes(n, settings.temporal_window);
+                list.push(Allocation::Buffer { label: "lpv.sweep.history.x/y", bytes: history });
             }
         }
         list.push(Allocation::Buffer {
@@ -883,6 +941,21 @@ impl Lpv {
         self.lights.as_ref().map_or(0, |l| l.count)
     }
 
+    /// Drop the history of the sweep's jitter ([`Settings::temporal_window`]): the next frame
+    /// is taken alone and the ones after it averaged. For a cut: a new scene or a camera that
+    /// jumps, where nothing of the last frames' light holds.
+    pub fn reset_history(&self) {
+        self.reset.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// Tell the sweep's history that the light of the next frame differs from the last's in a
+    /// way [`FrameParams`] does not show (geometry or a light's intensity changed without a
+    /// light view moving), so that it follows within its window. Moves of the lights' views,
+    /// the camera and the placement are seen by themselves.
+    pub fn note_change(&self) {
+        self.noted_change.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+
     /// Small point lights to add to the volume every frame from now on (N.5.6.1), replacing the
     /// last list; an empty list removes them. Each light's radiance, projected to SH and
     /// averaged over each cell it reaches, is added to the propagated light after the transport
@@ -900,6 +973,7 @@ impl Lpv {
         if let Some(index) = list.iter().position(|l| !l.is_valid()) {
             return Err(LpvError::CachedLight { index });
         }
+        self.note_change();
         if list.is_empty() {
             if let Some(l) = &mut self.lights {
                 l.count = 0;
@@ -1061,9 +1135,19 @@ impl Lpv {
         for ((k, b), f) in bindings.rsms.iter().zip(frame.rsms) {
             self.chains[*k].get().expect("bound").downsample.prepare_rsm(queue, b, grid, f, shift);
         }
-        self.transport.prepare(queue, grid);
+        // The light changes with the lights' views and the camera's surfels (the geometry
+        // volume); the placement's moves the sweep's history follows by itself.
+        let key = frame.key();
+        let changed = {
+            let mut last = self.last_frame.lock().expect("never poisoned: nothing panics holding it");
+            let changed = last.as_ref().is_some_and(|k| *k != key);
+            *last = Some(key);
+            changed | self.noted_change.swap(false, std::sync::atomic::Ordering::Relaxed)
+        };
+        let reset = self.reset.swap(false, std::sync::atomic::Ordering::Relaxed);
+        self.transport.prepare(queue, grid, changed, reset);
         if let Some(r) = &self.ring {
-            r.transport.prepare(queue, grid);
+            r.transport.prepare(queue, grid, changed, reset);
         }
         if let Some(l) = self.lights.as_ref().filter(|l| l.count > 0) {
             let max_cells = lights::MAX_RANGE_CELLS;
@@ -1192,6 +1276,11 @@ impl Lpv {
         l.main.dispatch(&mut pass, l.count);
         if let Some(r) = &l.ring {
             r.dispatch(&mut pass, l.count);
+        }
+        // The lights' resolve wrote this frame's sum alone: blend it with the history again.
+        self.transport.resolve_history(&mut pass);
+        if let Some(r) = &self.ring {
+            r.transport.resolve_history(&mut pass);
         }
     }
 

@@ -17,6 +17,9 @@ override K: u32 = 4u;
 override OCCLUSION: bool = false;
 // The resolve also writes the luminance volume (what lpv.apply's dampening reads).
 override LUMINANCE_VOLUME: bool = false;
+// The resolve blends the sum with the history of earlier frames (Settings::temporal_window),
+// and the carry is dithered (`dither`).
+override TEMPORAL: bool = false;
 
 // One bin: int_bin Y(w) dw; cells moved along e1, e2 per cell along the axis; 1 / int_bin
 // |w.a| dw; the bin's slot in the plus face's transmittance (reference::sweep::transmittance_slot).
@@ -30,7 +33,18 @@ struct Bin {
 // 6 faces of at most 6 x 6 bins (reference::sweep::MAX_BINS_PER_SIDE).
 struct SweepParams {
     grid: Grid,
+    // x: this frame's phase of the dither (reference::sweep::dither), added to the slice step
+    // and the bin's index.
+    phase: vec4<u32>,
     bins: array<Bin, 216>,
+}
+
+// The resolve's blend (reference::sweep::temporal_blend): the previous volume is read at each
+// cell plus `offset` (cells), and `alpha` of the difference to this frame's sum is added; 1:
+// this frame alone.
+struct Temporal {
+    offset: vec3<f32>,
+    alpha: f32,
 }
 
 struct SweepStep {
@@ -56,6 +70,11 @@ struct SweepStep {
 @group(0) @binding(8) var out_g: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(9) var out_b: texture_storage_3d<rgba16float, write>;
 @group(0) @binding(10) var out_l: texture_storage_3d<rgba16float, write>;
+// The resolve's own: the blend, the history it reads and the one it writes ([channel][cell]
+// f32 SH, as accum).
+@group(0) @binding(12) var<storage, read> temporal: Temporal;
+@group(0) @binding(13) var<storage, read> history_in: array<vec4<f32>>;
+@group(0) @binding(14) var<storage, read_write> history_out: array<vec4<f32>>;
 
 fn cell_at(axis: u32, s: u32, i: u32, j: u32) -> vec3<i32> {
     var c = vec3<i32>(0);
@@ -68,6 +87,49 @@ fn cell_at(axis: u32, s: u32, i: u32, j: u32) -> vec3<i32> {
 // The straight-through transmittance of the face on the minus side of cell c along axis.
 fn straight(c: vec3<i32>, axis: u32) -> f32 {
     return faces[face_index(params.grid, c) * 15u + axis * 5u];
+}
+
+// The straight-through transmittance of the faces along `axis` between the cells two and one
+// before c, one before and c, c and one after, one after and two after (reference::sweep's
+// `crossed`). Cells past the volume's faces are clamped: what they give is never used, the
+// read there being zero.
+fn crossed_faces(c: vec3<i32>, axis: u32) -> vec4<f32> {
+    let e = unit_i(axis);
+    let hi = vec3<i32>(i32(params.grid.resolution));
+    return vec4<f32>(
+        straight(clamp(c - e, vec3<i32>(0), hi), axis),
+        straight(c, axis),
+        straight(c + e, axis),
+        straight(clamp(c + 2 * e, vec3<i32>(0), hi), axis),
+    );
+}
+
+// What crossing from the column `dx` cells away (-2 to 2) to the cell's own lets through.
+fn column_transmittance(f: vec4<f32>, dx: i32) -> f32 {
+    var t = 1.0;
+    if dx <= -1 {
+        t *= f.y;
+    }
+    if dx <= -2 {
+        t *= f.x;
+    }
+    if dx >= 1 {
+        t *= f.z;
+    }
+    if dx >= 2 {
+        t *= f.w;
+    }
+    return t;
+}
+
+// The carry's dither at step phase `q` (reference::sweep::dither): offsets of -3/8, 3/8, -1/8,
+// 1/8 cells across e1 and -1/8, 1/8, 3/8, -3/8 across e2, in turn from slice to slice, so that
+// the bilinear weights' fractions take four evenly spaced values whatever the bin's shift.
+fn dither(q: u32) -> vec2<f32> {
+    let ph = q & 3u;
+    let u = select(-1.0, 1.0, (ph & 1u) == 1u) * select(3.0, 1.0, ph >= 2u);
+    let v = select(-1.0, 1.0, ph == 1u || ph == 2u) * select(1.0, 3.0, ph >= 2u);
+    return vec2<f32>(u, v) * 0.125;
 }
 
 fn unit_i(axis: u32) -> vec3<i32> {
@@ -107,15 +169,13 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             owner[axis] += 1;
         }
         let slots = (face_index(params.grid, owner) * 3u + axis) * kk;
-        // The faces of this cell's minus and plus sides along e1 and e2: what the bilinear
-        // read takes from another column or row crossed one of them.
-        var side1 = vec2<f32>(1.0);
-        var side2 = vec2<f32>(1.0);
+        // The faces between the columns (rows) two cells on either side along e1 (e2) and this
+        // cell's: what the bilinear read takes from another column or row crossed them.
+        var faces1 = vec4<f32>(1.0);
+        var faces2 = vec4<f32>(1.0);
         if OCCLUSION {
-            let a1 = (axis + 1u) % 3u;
-            let a2 = (axis + 2u) % 3u;
-            side1 = vec2<f32>(straight(cell, a1), straight(cell + unit_i(a1), a1));
-            side2 = vec2<f32>(straight(cell, a2), straight(cell + unit_i(a2), a2));
+            faces1 = crossed_faces(cell, (axis + 1u) % 3u);
+            faces2 = crossed_faces(cell, (axis + 2u) % 3u);
         }
         var acc_r = vec4<f32>(0.0);
         var acc_g = vec4<f32>(0.0);
@@ -125,18 +185,19 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             let base = (side * kk + b) * slice;
             var arriving = vec3<f32>(0.0);
             if slice_step.t > 0u {
-                // Bilinear at (i, j) - shift: a constant offset and weights per bin.
-                let p = vec2<f32>(id.xy) - bin.shift;
+                // Bilinear at (i, j) - shift - dither: a constant offset and weights per bin.
+                var p = vec2<f32>(id.xy) - bin.shift;
+                if TEMPORAL {
+                    p -= dither(slice_step.t + params.phase.x + b);
+                }
                 let p0 = floor(p);
                 let f = p - p0;
                 let x0 = i32(p0.x);
                 let y0 = i32(p0.y);
-                // Column x0 is the cell's own (shift <= 0) or the one on its minus side, x0 + 1
-                // the one on its plus side or its own; the same for rows.
-                let own_x = x0 == i32(id.x);
-                let own_y = y0 == i32(id.y);
-                let tx = vec2<f32>(select(side1.x, 1.0, own_x), select(1.0, side1.y, own_x));
-                let ty = vec2<f32>(select(side2.x, 1.0, own_y), select(1.0, side2.y, own_y));
+                let dx = x0 - i32(id.x);
+                let dy = y0 - i32(id.y);
+                let tx = vec2<f32>(column_transmittance(faces1, dx), column_transmittance(faces1, dx + 1));
+                let ty = vec2<f32>(column_transmittance(faces2, dy), column_transmittance(faces2, dy + 1));
                 arriving = (1.0 - f.y) * ty.x * ((1.0 - f.x) * tx.x * state_at(base, x0, y0) + f.x * tx.y * state_at(base, x0 + 1, y0))
                     + f.y * ty.y * ((1.0 - f.x) * tx.x * state_at(base, x0, y0 + 1) + f.x * tx.y * state_at(base, x0 + 1, y0 + 1));
             }
@@ -168,7 +229,7 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
     }
 }
 
-// The sum into the filterable textures.
+// The sum, blended with the history when TEMPORAL, into the filterable textures.
 @compute @workgroup_size(8, 4, 2)
 fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = params.grid.resolution;
@@ -177,9 +238,47 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let count = params.grid.cell_count;
     let o = grid_index(params.grid, vec3<i32>(id));
-    let r = accum[o];
-    let g = accum[o + count];
-    let b = accum[o + 2u * count];
+    var r = accum[o];
+    var g = accum[o + count];
+    var b = accum[o + 2u * count];
+    if TEMPORAL {
+        if temporal.alpha < 1.0 {
+            // Trilinear in the previous volume; a read that needs a cell outside it (with a
+            // non-zero weight) leaves this frame's sum alone.
+            let p = vec3<f32>(id) + temporal.offset;
+            let p0 = floor(p);
+            let f = p - p0;
+            var hr = vec4<f32>(0.0);
+            var hg = vec4<f32>(0.0);
+            var hb = vec4<f32>(0.0);
+            var inside = true;
+            for (var corner = 0u; corner < 8u; corner++) {
+                let d = vec3<u32>(corner & 1u, (corner >> 1u) & 1u, corner >> 2u);
+                let wv = select(1.0 - f, f, d == vec3<u32>(1u));
+                let w = wv.x * wv.y * wv.z;
+                if w == 0.0 {
+                    continue;
+                }
+                let c = vec3<i32>(p0) + vec3<i32>(d);
+                if any(c < vec3<i32>(0)) || any(c >= vec3<i32>(i32(n))) {
+                    inside = false;
+                    continue;
+                }
+                let h = grid_index(params.grid, c);
+                hr += w * history_in[h];
+                hg += w * history_in[h + count];
+                hb += w * history_in[h + 2u * count];
+            }
+            if inside {
+                r = hr + temporal.alpha * (r - hr);
+                g = hg + temporal.alpha * (g - hg);
+                b = hb + temporal.alpha * (b - hb);
+            }
+        }
+        history_out[o] = r;
+        history_out[o + count] = g;
+        history_out[o + 2u * count] = b;
+    }
     textureStore(out_r, id, r);
     textureStore(out_g, id, g);
     textureStore(out_b, id, b);

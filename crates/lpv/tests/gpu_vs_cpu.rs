@@ -1128,6 +1128,74 @@ fn sweep_matches_cpu() {
     }
 }
 
+/// The sweep's temporal jitter on the GPU against the CPU, over four frames of one random
+/// volume: each frame's bins (`reference::sweep::jittered_bins`) and dither, and the blend of
+/// the resolve (`reference::sweep::temporal_blend`) with its weights from the history (a still
+/// frame, then a whole-cell move and a half-cell move of the placement, which are changes) and
+/// its reads of the previous volume where the cells moved. Also: the accumulation buffer holds
+/// each frame's own sum, and the frames differ (the jitter moves the light).
+#[test]
+fn sweep_with_temporal_jitter_matches_cpu() {
+    let (n, k, window) = (6, 4, 4);
+    let ctx = gpu();
+    let mut rng = Rand::seed_from_u64(61);
+    let input = random_volume(&mut rng, n);
+    let settings = Settings {
+        grid_resolution: n,
+        injection_resolution: 4,
+        transport: lpv::Transport::Sweep,
+        sweep_bins: k,
+        temporal_window: window,
+        dampening: true,
+        ..Settings::preset(Preset::Paper)
+    };
+    let lpv = Lpv::new(&ctx.device, &settings, 4, 4, 4).expect("valid settings");
+    let dummy = Dummy::new(&ctx);
+    let (dv, cv) = (dummy.depth.create_view(&Default::default()), dummy.color.create_view(&Default::default()));
+    let bindings = lpv.bind(&ctx.device, &[], &GBufferInputs { depth: &dv, normal: &cv, albedo: &cv }).unwrap();
+    let base = placement_n(n);
+    let h = base.cell_size;
+    // (origin offset in cells, the blend's weight the history gives that frame).
+    let frames = [
+        (glam::Vec3::ZERO, 1.0),
+        (glam::Vec3::ZERO, 0.5),
+        (glam::Vec3::X, 1.0 / 3.0),
+        (glam::Vec3::new(1.0, 0.5, 0.0), 0.25),
+    ];
+    let mut blended: Option<ShGrid> = None;
+    let mut last_offset = glam::Vec3::ZERO;
+    let mut sums: Vec<ShGrid> = Vec::new();
+    for (f, &(offset, alpha)) in frames.iter().enumerate() {
+        let placement = GridPlacement { origin: base.origin + offset * h, ..base };
+        let frame = FrameParams { placement, rsms: &[], world_from_clip: Mat4::IDENTITY };
+        lpv.prepare(&ctx.queue, &bindings, &frame).unwrap();
+        upload_grid(&ctx, &lpv, &input);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        lpv.encode_propagation(&mut enc, None);
+        ctx.queue.submit([enc.finish()]);
+        ctx.check().expect("no validation errors");
+        let bins = reference::sweep::jittered_bins(k, f as u32);
+        let current =
+            reference::sweep::sweep_along(&input, &bins, Some(reference::sweep::dither_phase(f as u32)), None);
+        let label = format!("temporal sweep frame {f}");
+        compare_grid(&f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap()), &current, 1e-5, &label);
+        let move_cells = (offset - last_offset).as_dvec3();
+        last_offset = offset;
+        let want = match &blended {
+            None => current.clone(),
+            Some(prev) => reference::sweep::temporal_blend(prev, &current, move_cells, alpha),
+        };
+        let textures = read_volume(&ctx, &lpv);
+        let flat: Vec<f32> =
+            (0..3).flat_map(|ch| textures.cells.iter().flat_map(move |c| c[ch].map(|v| v as f32))).collect();
+        compare_grid(&flat, &want, 2e-3, &format!("{label}, blended textures"));
+        sums.push(current);
+        blended = Some(want);
+    }
+    let diff = sums[0].cells.iter().zip(&sums[1].cells).map(|(a, b)| (a[0][0] - b[0][0]).abs()).fold(0.0, f64::max);
+    assert!(diff > 0.01, "two frames of the jitter carried the light alike ({diff})");
+}
+
 /// `[channel][cell][4]` f32 of `g` into `buffer` (an injection buffer's layout).
 fn upload_grid_to(ctx: &GpuContext, buffer: &wgpu::Buffer, g: &ShGrid) {
     let cells = g.cells.len();

@@ -121,6 +121,133 @@ pub fn sweep_bins(k: u32) -> Vec<SweepBin> {
     bins
 }
 
+/// Frames after which the sweep's direction jitter repeats: the first 16 points of a 2D Sobol
+/// sequence, one in each of a 4 x 4 grid of strata of every bin (a (0, 4, 2)-net, Owen
+/// scrambled per bin), so that 16 frames carry each bin's light along 16 directions spread over
+/// it (docs/technique.md, "Temporal jitter").
+pub const JITTER_PERIOD: u32 = 16;
+
+/// `int_0^U int_0^V du dv / (1 + u^2 + v^2)^2`, odd in `U` and `V`: the cube face's projected
+/// solid angle `int |w.e_a| dw` over the rectangle from the face centre to `(U, V)`.
+fn projected_corner(u: f64, v: f64) -> f64 {
+    let f = |a: f64, b: f64| {
+        let s = (1.0 + a * a).sqrt();
+        a / s * (b / s).atan()
+    };
+    0.5 * (f(u, v) + f(v, u))
+}
+
+/// `int_0^U du / (a^2 + u^2)^2`, `a^2 = 1 + v^2`: the density of [`projected_corner`] along `u`
+/// at fixed `v`.
+fn projected_along_u(u: f64, v: f64) -> f64 {
+    let a2 = 1.0 + v * v;
+    let a = a2.sqrt();
+    u / (2.0 * a2 * (a2 + u * u)) + (u / a).atan() / (2.0 * a2 * a)
+}
+
+/// The `x` in `[lo, hi]` where the increasing `f` reaches `target` (bisection to f64's
+/// resolution).
+fn invert(f: impl Fn(f64) -> f64, target: f64, (mut lo, mut hi): (f64, f64)) -> f64 {
+    for _ in 0..64 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The edges `(u0, u1, v0, v1)` of `bin`'s square in its face's plane coordinates.
+pub fn bin_square(bin: &SweepBin, k: u32) -> (f64, f64, f64, f64) {
+    let edge = |i: u32| -1.0 + 2.0 * i as f64 / k as f64;
+    (edge(bin.p), edge(bin.p + 1), edge(bin.q), edge(bin.q + 1))
+}
+
+/// The shift of one direction of `bin` drawn from `xi` in `[0, 1)^2` with density proportional
+/// to `|w.e_a| dw`, the flux its radiance carries across the slices per direction: `v` by the
+/// inverse of its marginal distribution, then `u` by the inverse of the conditional one (both
+/// closed forms, inverted by bisection). A direction `(s e_a + u e1 + v e2) / |.|` moves by
+/// `(u, v)` cells across per cell along the axis. `xi` is kept off the square's edges by 1e-6
+/// of its side, so that `|u|, |v| < 1` (the sweep's bilinear read stays within the cell and
+/// its neighbour on the shift's side).
+pub fn jitter_shift(bin: &SweepBin, k: u32, xi: [f64; 2]) -> DVec2 {
+    let (u0, u1, v0, v1) = bin_square(bin, k);
+    let xi = xi.map(|x| x.clamp(1e-6, 1.0 - 1e-6));
+    let rect = |v: f64| {
+        projected_corner(u1, v) - projected_corner(u0, v) - projected_corner(u1, v0) + projected_corner(u0, v0)
+    };
+    let v = invert(rect, xi[1] * rect(v1), (v0, v1));
+    let along = |u: f64| projected_along_u(u, v) - projected_along_u(u0, v);
+    let u = invert(along, xi[0] * along(u1), (u0, u1));
+    DVec2::new(u, v)
+}
+
+/// The bins of frame `frame` of the jitter: [`sweep_bins`] with each shift replaced by
+/// [`jitter_shift`] of the Sobol point `frame % JITTER_PERIOD`, Owen scrambled with the bin's
+/// index as the seed, so that bins do not jitter in step.
+pub fn jittered_bins(k: u32, frame: u32) -> Vec<SweepBin> {
+    let index = frame % JITTER_PERIOD;
+    sweep_bins(k)
+        .into_iter()
+        .enumerate()
+        .map(|(m, mut bin)| {
+            let seed = 0x9e37_79b9u32.wrapping_mul(m as u32 + 1);
+            let xi = [0, 1].map(|d| sobol_burley::sample(index, d, seed) as f64);
+            bin.shift = jitter_shift(&bin, k, xi);
+            bin
+        })
+        .collect()
+}
+
+/// The temporal blend of the swept sums: per cell `c`, `history` read at `c + offset` (the
+/// previous volume's cells, trilinear), plus `alpha` of the difference to `current`. A cell
+/// whose read needs a cell outside the previous volume (with a non-zero weight) takes `current`
+/// alone; so does every cell when `alpha` is 1.
+pub fn temporal_blend(history: &ShGrid, current: &ShGrid, offset: DVec3, alpha: f64) -> ShGrid {
+    let mut out = current.clone();
+    if alpha >= 1.0 {
+        return out;
+    }
+    let n = current.resolution as i32;
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let p = DVec3::new(x as f64, y as f64, z as f64) + offset;
+                let p0 = p.floor();
+                let f = p - p0;
+                let mut h = [[0.0; 4]; 3];
+                let mut inside = true;
+                for corner in 0..8 {
+                    let d = IVec3::new(corner & 1, (corner >> 1) & 1, corner >> 2);
+                    let w = (0..3).map(|a| if d[a] == 1 { f[a] } else { 1.0 - f[a] }).product::<f64>();
+                    if w == 0.0 {
+                        continue;
+                    }
+                    match history.get(p0.as_ivec3() + d) {
+                        Some(cell) => {
+                            for (acc, c) in h.iter_mut().zip(cell) {
+                                sh::sh_add_scaled(acc, c, w);
+                            }
+                        }
+                        None => inside = false,
+                    }
+                }
+                if inside {
+                    let i = out.index(IVec3::new(x, y, z)).expect("inside");
+                    for (o, hc) in out.cells[i].iter_mut().zip(h) {
+                        for (ov, hv) in o.iter_mut().zip(hc) {
+                            *ov = hv + alpha * (*ov - hv);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Per light-volume cell `c` (0 to `n` per axis, as [`super::geometry::FaceTransmittance`]),
 /// the transmittance of the face on its minus side along each axis for the directions of the
 /// `k^2` bins of that axis's plus face (blocking is even, so the bin `(k-1-p, k-1-q)` of the
@@ -203,22 +330,21 @@ pub struct SweepOcclusion<'a> {
 }
 
 impl SweepOcclusion<'_> {
-    /// The straight-through transmittance of the face between `c` and `c + d e_axis`
-    /// (`d` = +-1).
-    fn side(&self, c: IVec3, axis: usize, d: i32) -> f64 {
+    /// The straight-through transmittance of the face between `c + o e_axis` and
+    /// `c + (o + 1) e_axis`: the minus face of the latter.
+    fn face(&self, c: IVec3, axis: usize, o: i32) -> f64 {
         let mut owner = c;
-        if d > 0 {
-            owner[axis] += 1;
-        }
+        owner[axis] += o + 1;
         self.faces.at(owner)[axis][0]
     }
 }
 
 /// What reaches cell `(i, j)` of a slice from the previous one: the bilinear read at
-/// `(i - u, j - v)` (zero outside the volume), where the part read from another column or row
-/// crossed the face between it and the cell's, times that face's straight-through
-/// transmittance (`side(axis, d)`: the face of the cell on side `d` along `e1` (axis 1) or `e2`
-/// (axis 2); a diagonal corner crosses both).
+/// `(i - u, j - v)` (zero outside the volume; `|u|, |v|` below 1.5 cells, so the taps lie at
+/// most two columns away), where the part read from another column or row crossed the faces
+/// between it and the cell's, times their straight-through transmittance (`side(axis, o)`: the
+/// face between the columns `o` and `o + 1` cells from the cell's along `e1` (axis 1) or `e2`
+/// (axis 2); a diagonal corner crosses both rows and columns).
 fn arriving(
     slice: &[[f64; 3]],
     n: i32,
@@ -237,12 +363,13 @@ fn arriving(
             if w == 0.0 || ci < 0 || cj < 0 || ci >= n || cj >= n {
                 continue;
             }
+            // Every face between the tap's column (row) and the cell's.
             let mut t = 1.0;
-            if ci != i {
-                t *= side(1, ci - i);
+            for c in ci.min(i)..ci.max(i) {
+                t *= side(1, c - i);
             }
-            if cj != j {
-                t *= side(2, cj - j);
+            for c in cj.min(j)..cj.max(j) {
+                t *= side(2, c - j);
             }
             for (o, v) in out.iter_mut().zip(slice[(ci + n * cj) as usize]) {
                 *o += w * t * v;
@@ -260,9 +387,49 @@ fn arriving(
 /// it crosses sideways into the next slice's cell multiply what moved across. A cell counts
 /// what arrives, not what it emits.
 pub fn sweep(injected: &ShGrid, k: u32, occlusion: Option<SweepOcclusion>) -> ShGrid {
+    sweep_along(injected, &sweep_bins(k), None, occlusion)
+}
+
+/// `k^2` of a list of `6 k^2` bins.
+fn bin_count_per_face(bins: usize) -> u32 {
+    (bins / 6) as u32
+}
+
+/// The dither of the carry's offset at step phase `q`, in cells across `e1` and `e2`: in turn
+/// from slice to slice `(-3, -1), (3, 1), (-1, 3), (1, -3)` eighths. The bilinear carry of a
+/// constant shift spreads a beam by `f (1 - f)` cells^2 per slice, `f` the shift's fraction:
+/// nothing for a shift near a whole number of cells (a pencil, as with an odd `k`, that piles
+/// light up on the planes through its source), most near half a cell. Dithered, each slice's
+/// fraction takes four evenly spaced values, whose `f (1 - f)` averages `1/6` to within
+/// `1 / (16 pi^2) = 0.0063` for any shift (the Fourier series of `f (1 - f)` has no terms below
+/// the fourth harmonic left), so every direction spreads alike. Each axis's offsets sum to 0
+/// over four slices and stray at most 3/8 of a cell from the beam's line; the two axes'
+/// products sum to 0, so the spread is round.
+pub fn dither(q: u32) -> DVec2 {
+    let (u, v) = [(-3.0, -1.0), (3.0, 1.0), (-1.0, 3.0), (1.0, -3.0)][(q % 4) as usize];
+    DVec2::new(u, v) / 8.0
+}
+
+/// The dither's phase of frame `frame` (added to the slice step and the bin's index): a
+/// different start each frame of a jitter period, so the beams' zig-zag about their lines
+/// averages out.
+pub fn dither_phase(frame: u32) -> u32 {
+    frame % 4
+}
+
+/// [`sweep`] along the bins of [`jittered_bins`]: each bin's light carried along one direction
+/// sampled within it, the carry dithered ([`dither`]) with the frame's `phase` (`None`: not).
+pub fn sweep_along(
+    injected: &ShGrid,
+    bins: &[SweepBin],
+    phase: Option<u32>,
+    occlusion: Option<SweepOcclusion>,
+) -> ShGrid {
     let n = injected.resolution as i32;
     let mut out = injected.clone();
-    for bin in sweep_bins(k) {
+    for (b, &bin) in bins.iter().enumerate() {
+        // Bins in the order of sweep_bins: the index within its face is what the GPU adds.
+        let within = (b as u32) % (bin_count_per_face(bins.len()));
         let mut previous = vec![[0.0; 3]; (n * n) as usize];
         for t in 0..n {
             let s = if bin.sign > 0 { t } else { n - 1 - t };
@@ -270,8 +437,10 @@ pub fn sweep(injected: &ShGrid, k: u32, occlusion: Option<SweepOcclusion>) -> Sh
             for j in 0..n {
                 for i in 0..n {
                     let c = cell_at(bin.axis, s, i, j);
-                    let side = |along: usize, d: i32| occlusion.map_or(1.0, |o| o.side(c, (bin.axis + along) % 3, d));
-                    let arriving = if t == 0 { [0.0; 3] } else { arriving(&previous, n, (i, j), bin.shift, side) };
+                    let side =
+                        |along: usize, o: i32| occlusion.map_or(1.0, |occ| occ.face(c, (bin.axis + along) % 3, o));
+                    let shift = bin.shift + phase.map_or(DVec2::ZERO, |p| dither(t as u32 + p + within));
+                    let arriving = if t == 0 { [0.0; 3] } else { arriving(&previous, n, (i, j), shift, side) };
                     let idx = out.index(c).expect("inside");
                     let leaving = occlusion.map_or(1.0, |o| o.bins.leaving(c, &bin));
                     for ch in 0..3 {
@@ -376,6 +545,172 @@ mod tests {
                 assert!((got / want - 1.0).abs() < 0.05, "k {k}, r {r}: {got} vs {want}");
             }
         }
+    }
+
+    /// `int_bin f(u, v) |w.e_a| dw` over `bin`'s square by 24-point Gauss-Legendre per axis.
+    fn projected_integral(bin: &SweepBin, k: u32, f: impl Fn(f64, f64) -> f64) -> f64 {
+        let (u0, u1, v0, v1) = bin_square(bin, k);
+        let gl = gauss_legendre(24);
+        let mut sum = 0.0;
+        for &(x, wx) in &gl {
+            for &(y, wy) in &gl {
+                let u = 0.5 * (u0 + u1) + 0.5 * (u1 - u0) * x;
+                let v = 0.5 * (v0 + v1) + 0.5 * (v1 - v0) * y;
+                let r2 = 1.0 + u * u + v * v;
+                sum += wx * wy * 0.25 * (u1 - u0) * (v1 - v0) / (r2 * r2) * f(u, v);
+            }
+        }
+        sum
+    }
+
+    #[test]
+    fn jittered_directions_follow_the_flux_each_direction_carries() {
+        // QMC over the bin with jitter_shift against the quadrature of the density |w.a| dw:
+        // the mean shift and the mean squared shift, on a centre, an edge and a corner bin.
+        let k = 4;
+        let bins = sweep_bins(k);
+        for bin in
+            bins.iter().filter(|b| b.axis == 2 && b.sign < 0 && b.q == 1 || b.axis == 0 && b.sign > 0 && b.q == 3)
+        {
+            let (u0, u1, v0, v1) = bin_square(bin, k);
+            assert!((projected_integral(bin, k, |_, _| 1.0) - bin.projected).abs() < 1e-12);
+            let m = 4096;
+            let (mut mean, mut sq) = (DVec2::ZERO, DVec2::ZERO);
+            for i in 0..m {
+                let xi = [0, 1].map(|d| sobol_burley::sample(i, d, 3) as f64);
+                let s = jitter_shift(bin, k, xi);
+                assert!(s.x > u0 && s.x < u1 && s.y > v0 && s.y < v1, "{s} outside the bin {bin:?}");
+                mean += s / m as f64;
+                sq += s * s / m as f64;
+            }
+            let want = |f: &dyn Fn(f64, f64) -> f64| projected_integral(bin, k, f) / bin.projected;
+            let (mu, mv) = (want(&|u, _| u), want(&|_, v| v));
+            let (su, sv) = (want(&|u, _| u * u), want(&|_, v| v * v));
+            assert!((mean - DVec2::new(mu, mv)).length() < 1e-4, "mean shift {mean} vs {mu}, {mv}");
+            assert!((sq - DVec2::new(su, sv)).length() < 1e-4, "mean square {sq} vs {su}, {sv}");
+            // The flux-weighted mean is not the square's centre on an off-centre bin: the test
+            // would see a uniform sampling.
+            let centre = DVec2::new(0.5 * (u0 + u1), 0.5 * (v0 + v1));
+            if bin.p != 1 && bin.p != 2 {
+                assert!((centre.x - mu).abs() > 5e-3, "{bin:?}: {centre} vs {mu}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_jitter_period_puts_one_direction_in_each_stratum_of_every_bin() {
+        let k = 4;
+        let s = JITTER_PERIOD.isqrt();
+        let frames: Vec<Vec<SweepBin>> = (0..JITTER_PERIOD).map(|f| jittered_bins(k, f)).collect();
+        for m in 0..frames[0].len() {
+            let bin = frames[0][m];
+            let (u0, u1, v0, v1) = bin_square(&bin, k);
+            let mut seen = vec![false; JITTER_PERIOD as usize];
+            for bins in &frames {
+                let sh = bins[m].shift;
+                assert!(sh.x > u0 && sh.x < u1 && sh.y > v0 && sh.y < v1);
+                // Strata of the sampled distribution: the marginal CDF in v, then u's.
+                let rect = |v: f64| {
+                    projected_corner(u1, v) - projected_corner(u0, v) - projected_corner(u1, v0)
+                        + projected_corner(u0, v0)
+                };
+                let along = |u: f64| projected_along_u(u, sh.y) - projected_along_u(u0, sh.y);
+                let (xu, xv) = (along(sh.x) / along(u1), rect(sh.y) / rect(v1));
+                let cell = ((xu * s as f64) as usize).min(s as usize - 1)
+                    + s as usize * ((xv * s as f64) as usize).min(s as usize - 1);
+                assert!(!seen[cell], "bin {m}: two frames in stratum {cell}");
+                seen[cell] = true;
+            }
+            // The period repeats.
+            assert_eq!(jittered_bins(k, JITTER_PERIOD + 3)[m].shift, frames[3][m].shift);
+        }
+        // Bins do not jitter in step: the first frame's points differ between bins.
+        let xi = |b: &SweepBin| {
+            let (u0, u1, ..) = bin_square(b, k);
+            (b.shift.x - u0) / (u1 - u0)
+        };
+        assert!((xi(&frames[0][0]) - xi(&frames[0][5])).abs() > 1e-3);
+    }
+
+    #[test]
+    fn a_jitter_period_fills_the_gaps_between_a_point_source_s_beams() {
+        // Cells of a plane 9 cells from an isotropic source, within 45 degrees of it: one sweep
+        // lights them as beams (ray effect), the mean of a jitter period far more evenly; the
+        // inverse-square sum of a_point_source_gives_the_inverse_square_law... still holds.
+        let n = 25;
+        let (k, r, half) = (4, 9, 9);
+        let src = point_source(n);
+        let c = (n / 2) as i32;
+        let irradiance = |g: &ShGrid| -> Vec<f64> {
+            let mut out = Vec::new();
+            for j in -half..=half {
+                for i in -half..=half {
+                    let cell = g.get(IVec3::new(c + r, c + i, c + j)).unwrap();
+                    let d = DVec3::new(r as f64, i as f64, j as f64);
+                    // Relative to the vacuum's two-band irradiance of the source.
+                    out.push(
+                        sh::sh_irradiance(&cell[0], DVec3::X) / ((0.25 + 0.5 * d.x / d.length()) / d.length_squared()),
+                    );
+                }
+            }
+            out
+        };
+        let spread = |v: &[f64]| {
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            ((v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt() / mean, mean)
+        };
+        let (fixed, fixed_mean) = spread(&irradiance(&sweep(&src, k, None)));
+        let mut sum = vec![0.0; ((2 * half + 1) * (2 * half + 1)) as usize];
+        for f in 0..JITTER_PERIOD {
+            for (s, v) in
+                sum.iter_mut().zip(irradiance(&sweep_along(&src, &jittered_bins(k, f), Some(dither_phase(f)), None)))
+            {
+                *s += v / JITTER_PERIOD as f64;
+            }
+        }
+        let (jittered, jittered_mean) = spread(&sum);
+        // Measured: 0.380 and 0.086. Without the carry's dither the jittered mean piles light up
+        // on the planes through the source (shifts near 0 and 1 cell make pencils): 0.402.
+        assert!(
+            jittered < 0.35 * fixed && jittered < 0.15,
+            "relative spread over the plane: jittered {jittered:.3}, fixed {fixed:.3}"
+        );
+        assert!((jittered_mean / fixed_mean - 1.0).abs() < 0.06, "mean {jittered_mean} vs {fixed_mean}");
+    }
+
+    #[test]
+    fn the_temporal_blend_reads_the_previous_volume_where_its_cells_moved() {
+        let n = 5;
+        let mut history = ShGrid::zeros(n);
+        let mut current = ShGrid::zeros(n);
+        for (i, (h, c)) in history.cells.iter_mut().zip(&mut current.cells).enumerate() {
+            *h = [[i as f64, 1.0, 2.0, 3.0]; 3];
+            *c = [[100.0, 0.0, 0.0, 0.0]; 3];
+        }
+        assert_eq!(temporal_blend(&history, &current, DVec3::ZERO, 1.0), current);
+        // A whole cell along x: cell x reads history x + 1; the last column has none.
+        let b = temporal_blend(&history, &current, DVec3::X, 0.25);
+        for z in 0..n as i32 {
+            for y in 0..n as i32 {
+                for x in 0..n as i32 {
+                    let got = b.get(IVec3::new(x, y, z)).unwrap()[1];
+                    let want = if x + 1 < n as i32 {
+                        let h = history.get(IVec3::new(x + 1, y, z)).unwrap()[1];
+                        [0.75 * h[0] + 25.0, 0.75, 1.5, 2.25]
+                    } else {
+                        [100.0, 0.0, 0.0, 0.0]
+                    };
+                    for (g, w) in got.iter().zip(want) {
+                        assert!((g - w).abs() < 1e-12, "{x} {y} {z}: {got:?} vs {want:?}");
+                    }
+                }
+            }
+        }
+        // Half a cell: the mean of two history cells (history is linear in the index).
+        let b = temporal_blend(&history, &current, DVec3::new(0.0, 0.5, 0.0), 0.0);
+        let got = b.get(IVec3::new(2, 1, 3)).unwrap()[0][0];
+        let want: f64 = 2.0 + 5.0 * 1.5 + 25.0 * 3.0;
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
     }
 
     #[test]
