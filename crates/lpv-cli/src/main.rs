@@ -43,7 +43,9 @@ enum Command {
     /// lights and materials in scene.json) for tools/reference, the path-traced references.
     Export(ExportArgs),
     /// Compare a render's direct.exr and indirect.exr with reference images: energy ratio,
-    /// relative MAE and RMSE over the reference's mask; writes error_*.png into OURS_DIR.
+    /// relative MAE and RMSE over the reference's mask, FLIP of the tone-mapped pictures and of
+    /// the indirect light, band-pass error of the indirect light; writes error_*.png into
+    /// OURS_DIR.
     Compare(CompareArgs),
     /// Measure flicker: the view and the sun stay fixed while the volume (and the RSM) follows
     /// a point moving in sub-cell steps, then the sun turns slowly; with snapping on and off.
@@ -89,6 +91,11 @@ struct CompareArgs {
     /// The factor under which --ssao-mask counts a pixel (0 to 1).
     #[arg(long, default_value_t = 0.75)]
     ssao_below: f32,
+    /// A second reference of the same scene (another seed; direct.exr, indirect.exr), scored
+    /// against REFERENCE with every measure and printed beside ours: the references' own
+    /// noise, the least a renderer can be shown to score.
+    #[arg(long, value_name = "REF2")]
+    floor: Option<PathBuf>,
 }
 
 fn parse_region(s: &str) -> Result<compare::Region, String> {
@@ -667,7 +674,9 @@ fn main() {
             } else {
                 let occluded =
                     args.ssao_mask.as_deref().map(|png| compare::OcclusionMask { png, below: args.ssao_below });
-                compare::run(&args.ours, &args.reference, args.json, args.region, occluded)
+                let options =
+                    compare::Options { json: args.json, region: args.region, occluded, floor: args.floor.as_deref() };
+                compare::run(&args.ours, &args.reference, options)
             }
         }
         Command::Stability(args) => stability::run(&args),

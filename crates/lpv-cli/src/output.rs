@@ -143,6 +143,22 @@ pub fn read_exr(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>)> {
     Ok((size.width() as u32, size.height() as u32, img.layer_data.channel_data.pixels.1))
 }
 
+/// The sRGB transfer function (IEC 61966-2-1), as `srgb_encode` in the renderer's `tonemap.wgsl`.
+pub fn srgb_encode(c: f32) -> f32 {
+    if c <= 0.0031308 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// One linear pixel as the composite shows it: times `exposure`, ACES fit, sRGB, rounded to
+/// 8 bits (as the composite's store to an 8-bit unorm texture rounds). Non-finite values give 0.
+pub fn display_rgb8(linear: [f32; 3], exposure: f32) -> [u8; 3] {
+    lpv_render::aces_fitted(linear.map(|v| v * exposure))
+        .map(|v| (srgb_encode(v) * 255.0).round().clamp(0.0, 255.0) as u8)
+}
+
 /// `lpv tonemap`: the composite's curve (ACES fit, sRGB) on the CPU.
 pub fn tonemap(input: &Path, output: &Path, exposure: Option<f32>) -> Result<()> {
     let (w, h, rgb) = read_exr(input)?;
@@ -151,18 +167,11 @@ pub fn tonemap(input: &Path, output: &Path, exposure: Option<f32>) -> Result<()>
         Some(e) => anyhow::bail!("--exposure {e} must be a positive number"),
         None => lpv_render::auto_exposure_of(&rgb),
     };
-    let srgb = |c: f32| {
-        if c <= 0.0031308 {
-            12.92 * c
-        } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        }
-    };
     let bytes: Vec<u8> = rgb
         .iter()
         .flat_map(|p| {
-            let t = lpv_render::aces_fitted(p.map(|v| v * exposure));
-            [srgb(t[0]), srgb(t[1]), srgb(t[2]), 1.0].map(|v| (v * 255.0).round().clamp(0.0, 255.0) as u8)
+            let [r, g, b] = display_rgb8(*p, exposure);
+            [r, g, b, 255]
         })
         .collect();
     let tmp = output
