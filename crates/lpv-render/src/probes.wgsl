@@ -179,7 +179,7 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
                     sh_irradiance(textureLoad(probe_volume, vec2<u32>(i, 1u), 0), -n),
                     sh_irradiance(textureLoad(probe_volume, vec2<u32>(i, 2u), 0), -n),
                 );
-                e += w * (max(ei, vec3<f32>(0.0)) - max(ev, vec3<f32>(0.0)));
+                e += w * (max(ei, vec3<f32>(0.0)) - clamp_keeping_hue(ev));
                 total += w;
             }
         }

@@ -61,7 +61,7 @@ fn luminance_at(p: vec3<f32>, n: vec3<f32>) -> f32 {
 // radiance (their intensity over their cross-section); light reaching the surface travels
 // against n.
 struct Lookup {
-    // Irradiance per channel, clamped at zero.
+    // Irradiance, clamped at zero keeping its hue (clamp_keeping_hue).
     e: vec3<f32>,
     // Luminance of the unclamped irradiance, clamped at zero (what luminance_at gives).
     lum: f32,
@@ -69,7 +69,7 @@ struct Lookup {
 
 fn lookup(r: vec4<f32>, g: vec4<f32>, b: vec4<f32>, n: vec3<f32>) -> Lookup {
     let e = vec3<f32>(sh_irradiance(r, -n), sh_irradiance(g, -n), sh_irradiance(b, -n));
-    return Lookup(max(e, vec3<f32>(0.0)), max(dot(e, LUMINANCE), 0.0));
+    return Lookup(clamp_keeping_hue(e), max(dot(e, LUMINANCE), 0.0));
 }
 
 fn irradiance_at(p: vec3<f32>, n: vec3<f32>) -> Lookup {

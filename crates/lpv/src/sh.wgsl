@@ -24,6 +24,21 @@ fn sh_irradiance(sh: vec4<f32>, m: vec3<f32>) -> f32 {
     return dot(sh, sh_project_cosine_lobe(m));
 }
 
+// An irradiance whose channels two-band ringing made negative, clamped without tinting
+// (reference::clamp_keeping_hue): its luminance kept (zero if that is negative), the colour
+// moved towards that grey until the lowest channel is zero.
+fn clamp_keeping_hue(e: vec3<f32>) -> vec3<f32> {
+    let y = dot(e, LUMINANCE);
+    if y <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    let lowest = min(e.x, min(e.y, e.z));
+    if lowest >= 0.0 {
+        return e;
+    }
+    return vec3<f32>(y) + (y / (y - lowest)) * (e - vec3<f32>(y));
+}
+
 // Clip-space position (wgpu: x right, y up, depth 0..1) of the centre of texel xy of a
 // size-texel depth buffer holding depth.
 fn texel_ndc(xy: vec2<u32>, size: vec2<u32>, depth: f32) -> vec3<f32> {

@@ -93,9 +93,10 @@ pub(crate) fn transmittance_bytes(n: u32, k: u32) -> u64 {
     2 * 3 * (k * k) as u64 * (n as u64 + 1).pow(3)
 }
 
-/// Bytes of one ping-pong state buffer, `[sign][bin][n^2]` rgb(a) f32.
+/// Bytes of one ping-pong state buffer, `[sign][bin][(n + 2)^2]` rgb(a) f32: each slice with
+/// a border of one cell.
 pub(crate) fn state_bytes(n: u32, k: u32) -> u64 {
-    16 * 2 * (k * k) as u64 * (n as u64).pow(2)
+    16 * 2 * (k * k) as u64 * (n as u64 + 2).pow(2)
 }
 
 /// The most frames the history counts as a cumulative mean of a still scene: past it, a still
@@ -411,7 +412,8 @@ impl Sweep {
     /// The `3 n` slices, then the resolve into the textures.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass) {
         let n = self.resolution;
-        let g = util::workgroups(n, 8);
+        // A thread per cell of a slice and its border.
+        let g = util::workgroups(n + 2, 8);
         pass.set_pipeline(&self.slice);
         for axis in 0..3 {
             for t in 0..n {

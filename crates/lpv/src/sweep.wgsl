@@ -76,32 +76,29 @@ struct SweepStep {
 @group(0) @binding(13) var<storage, read> history_in: array<vec4<f32>>;
 @group(0) @binding(14) var<storage, read_write> history_out: array<vec4<f32>>;
 
-fn cell_at(axis: u32, s: u32, i: u32, j: u32) -> vec3<i32> {
+// The cell at slice s along axis and (i, j) along e1, e2 (-1 to n: the border too).
+fn cell_at_signed(axis: u32, s: u32, ij: vec2<i32>) -> vec3<i32> {
     var c = vec3<i32>(0);
     c[axis] = i32(s);
-    c[(axis + 1u) % 3u] = i32(i);
-    c[(axis + 2u) % 3u] = i32(j);
+    c[(axis + 1u) % 3u] = ij.x;
+    c[(axis + 2u) % 3u] = ij.y;
     return c;
 }
 
-// The straight-through transmittance of the face on the minus side of cell c along axis.
+// The straight-through transmittance of the face on the minus side of cell c along axis; open
+// outside the volume (c past 0 to n on an axis), where no geometry is.
 fn straight(c: vec3<i32>, axis: u32) -> f32 {
+    if any(c < vec3<i32>(0)) || any(c > vec3<i32>(i32(params.grid.resolution))) {
+        return 1.0;
+    }
     return faces[face_index(params.grid, c) * 15u + axis * 5u];
 }
 
 // The straight-through transmittance of the faces along `axis` between the cells two and one
-// before c, one before and c, c and one after, one after and two after (reference::sweep's
-// `crossed`). Cells past the volume's faces are clamped: what they give is never used, the
-// read there being zero.
+// before c, one before and c, c and one after, one after and two after.
 fn crossed_faces(c: vec3<i32>, axis: u32) -> vec4<f32> {
     let e = unit_i(axis);
-    let hi = vec3<i32>(i32(params.grid.resolution));
-    return vec4<f32>(
-        straight(clamp(c - e, vec3<i32>(0), hi), axis),
-        straight(c, axis),
-        straight(c + e, axis),
-        straight(clamp(c + 2 * e, vec3<i32>(0), hi), axis),
-    );
+    return vec4<f32>(straight(c - e, axis), straight(c, axis), straight(c + e, axis), straight(c + 2 * e, axis));
 }
 
 // What crossing from the column `dx` cells away (-2 to 2) to the cell's own lets through.
@@ -136,33 +133,42 @@ fn unit_i(axis: u32) -> vec3<i32> {
     return vec3<i32>(vec3<u32>(axis) == vec3<u32>(0u, 1u, 2u));
 }
 
-// The state of bin b (index within its face and sign) at (x, y) of the previous slice, zero
-// outside.
+// The state of bin b (index within its face and sign) at (x, y) of the previous slice, over
+// the slice and a border of one cell (-1 to n), zero beyond.
 fn state_at(base: u32, x: i32, y: i32) -> vec3<f32> {
     let n = i32(params.grid.resolution);
-    if x < 0 || y < 0 || x >= n || y >= n {
+    if x < -1 || y < -1 || x > n || y > n {
         return vec3<f32>(0.0);
     }
-    return previous[base + u32(x + n * y)].xyz;
+    return previous[base + u32((x + 1) + (n + 2) * (y + 1))].xyz;
 }
 
 @compute @workgroup_size(8, 8, 1)
 fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = params.grid.resolution;
-    if id.x >= n || id.y >= n {
+    // The slice and its border of one cell: the dither moves light out across the volume's
+    // sides and back (reference::sweep::sweep_along); the border receives nothing.
+    if id.x >= n + 2u || id.y >= n + 2u {
         return;
     }
+    let ij = vec2<i32>(id.xy) - vec2<i32>(1);
+    let inside = all(ij >= vec2<i32>(0)) && all(ij < vec2<i32>(i32(n)));
     let count = params.grid.cell_count;
-    let slice = n * n;
+    let slice = (n + 2u) * (n + 2u);
     let axis = slice_step.axis;
     let kk = K * K;
     for (var side = 0u; side < 2u; side++) {
         let s = select(n - 1u - slice_step.t, slice_step.t, side == 0u);
-        let cell = cell_at(axis, s, id.x, id.y);
-        let o = grid_index(params.grid, cell);
-        let inj_r = injected[o];
-        let inj_g = injected[o + count];
-        let inj_b = injected[o + 2u * count];
+        let cell = cell_at_signed(axis, s, ij);
+        let o = grid_index(params.grid, clamp(cell, vec3<i32>(0), vec3<i32>(i32(n) - 1)));
+        var inj_r = vec4<f32>(0.0);
+        var inj_g = vec4<f32>(0.0);
+        var inj_b = vec4<f32>(0.0);
+        if inside {
+            inj_r = injected[o];
+            inj_g = injected[o + count];
+            inj_b = injected[o + 2u * count];
+        }
         // The face light leaves this cell through belongs to the cell on its plus side.
         var owner = cell;
         if side == 0u {
@@ -186,7 +192,7 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             var arriving = vec3<f32>(0.0);
             if slice_step.t > 0u {
                 // Bilinear at (i, j) - shift - dither: a constant offset and weights per bin.
-                var p = vec2<f32>(id.xy) - bin.shift;
+                var p = vec2<f32>(ij) - bin.shift;
                 if TEMPORAL {
                     p -= dither(slice_step.t + params.phase.x + b);
                 }
@@ -194,8 +200,8 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
                 let f = p - p0;
                 let x0 = i32(p0.x);
                 let y0 = i32(p0.y);
-                let dx = x0 - i32(id.x);
-                let dy = y0 - i32(id.y);
+                let dx = x0 - ij.x;
+                let dy = y0 - ij.y;
                 let tx = vec2<f32>(column_transmittance(faces1, dx), column_transmittance(faces1, dx + 1));
                 let ty = vec2<f32>(column_transmittance(faces2, dy), column_transmittance(faces2, dy + 1));
                 arriving = (1.0 - f.y) * ty.x * ((1.0 - f.x) * tx.x * state_at(base, x0, y0) + f.x * tx.y * state_at(base, x0 + 1, y0))
@@ -205,12 +211,15 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             acc_g += bin.basis * arriving.g;
             acc_b += bin.basis * arriving.b;
             var leaving = 1.0;
-            if OCCLUSION {
+            if OCCLUSION && inside {
                 let i = slots + bin.slot;
                 leaving = unpack2x16unorm(transmittance[i / 2u])[i % 2u];
             }
             let emitted = vec3<f32>(dot(inj_r, bin.basis), dot(inj_g, bin.basis), dot(inj_b, bin.basis)) * bin.inv_projected;
-            next[base + id.x + n * id.y] = vec4<f32>(leaving * arriving + emitted, 0.0);
+            next[base + id.x + (n + 2u) * id.y] = vec4<f32>(leaving * arriving + emitted, 0.0);
+        }
+        if !inside {
+            continue;
         }
         // The sum starts as the injected volume: the first visit of a cell (along x, by the
         // side whose slice reaches it first; in the middle slice of an odd n the plus side,

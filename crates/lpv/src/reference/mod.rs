@@ -285,10 +285,28 @@ pub fn sample_trilinear_clamped(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [
 
 /// Irradiance (W/m^2 per channel) on a surface with unit normal `n` from a cell's radiance
 /// (its intensity over its cross-section, what the volume stores); light that reaches the
-/// surface travels against `n`. Clamped at zero (two-band SH rings negative).
+/// surface travels against `n`. Clamped at zero (two-band SH rings negative) by
+/// [`clamp_keeping_hue`].
 pub fn irradiance(radiance: &[Sh4; 3], n: DVec3) -> DVec3 {
-    let e = |ch: usize| sh::sh_irradiance(&radiance[ch], -n).max(0.0);
-    DVec3::new(e(0), e(1), e(2))
+    let e = |ch: usize| sh::sh_irradiance(&radiance[ch], -n);
+    clamp_keeping_hue(DVec3::new(e(0), e(1), e(2)))
+}
+
+/// An irradiance some of whose channels two-band ringing made negative, clamped at zero
+/// without tinting: its luminance `Y` is kept (zero where it is negative itself) and the colour
+/// is moved towards the grey of that luminance, `Y + s (e - Y)`, with the largest `s` that
+/// leaves no channel negative, `Y / (Y - min e)`. Clamping each channel at zero instead adds
+/// light to the negative channel alone: cyan or yellow fringes beside strongly coloured light.
+pub fn clamp_keeping_hue(e: DVec3) -> DVec3 {
+    let y = e.dot(LUMINANCE);
+    if y <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let lowest = e.min_element();
+    if lowest >= 0.0 {
+        return e;
+    }
+    DVec3::splat(y) + (y / (y - lowest)) * (e - DVec3::splat(y))
 }
 
 /// Where the volume is read for a surface at `p` with unit normal `n`: `offset_cells` cells in
@@ -347,6 +365,30 @@ pub fn indirect_radiance_with(
     let e = irradiance(&sh, n);
     let factor = if dampening && e.max_element() > 0.0 { dampening_factor(g, grid, p, n) } else { 1.0 };
     albedo * e * factor / PI
+}
+
+#[cfg(test)]
+mod clamp_tests {
+    use super::*;
+
+    #[test]
+    fn the_clamp_keeps_luminance_and_leaves_no_channel_negative_or_tinted() {
+        // Positive colours pass unchanged; a negative luminance gives black.
+        let e = DVec3::new(0.3, 0.2, 0.1);
+        assert_eq!(clamp_keeping_hue(e), e);
+        assert_eq!(clamp_keeping_hue(DVec3::new(-1.0, 0.1, 0.1)), DVec3::ZERO);
+        for e in [DVec3::new(1.0, -0.05, 0.02), DVec3::new(-0.2, 0.8, 0.4), DVec3::new(0.5, 0.5, -3.0)] {
+            let c = clamp_keeping_hue(e);
+            let y = e.dot(LUMINANCE);
+            assert!((c.dot(LUMINANCE) - y).abs() < 1e-12, "{e} -> {c}: luminance {y}");
+            assert!(c.min_element().abs() < 1e-12 && c.min_element() >= -1e-12, "{e} -> {c}");
+            // The same hue: c - Y is a positive multiple of e - Y.
+            let (a, b) = (c - DVec3::splat(y), e - DVec3::splat(y));
+            assert!(a.cross(b).length() < 1e-12 && a.dot(b) > 0.0, "{e} -> {c}");
+            // The per-channel clamp would have added light (its luminance is higher).
+            assert!(e.max(DVec3::ZERO).dot(LUMINANCE) > y);
+        }
+    }
 }
 
 #[cfg(test)]

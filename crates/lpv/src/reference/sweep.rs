@@ -331,16 +331,22 @@ pub struct SweepOcclusion<'a> {
 
 impl SweepOcclusion<'_> {
     /// The straight-through transmittance of the face between `c + o e_axis` and
-    /// `c + (o + 1) e_axis`: the minus face of the latter.
+    /// `c + (o + 1) e_axis`: the minus face of the latter; open outside the volume (a cell past
+    /// 0 to n on an axis), where no geometry is.
     fn face(&self, c: IVec3, axis: usize, o: i32) -> f64 {
         let mut owner = c;
         owner[axis] += o + 1;
+        let n = self.faces.resolution as i32;
+        if owner.min_element() < 0 || owner.max_element() > n {
+            return 1.0;
+        }
         self.faces.at(owner)[axis][0]
     }
 }
 
 /// What reaches cell `(i, j)` of a slice from the previous one: the bilinear read at
-/// `(i - u, j - v)` (zero outside the volume; `|u|, |v|` below 1.5 cells, so the taps lie at
+/// `(i - u, j - v)` (`slice` covers the volume and a border of one cell, zero beyond it;
+/// `|u|, |v|` below 1.5 cells, so the taps lie at
 /// most two columns away), where the part read from another column or row crossed the faces
 /// between it and the cell's, times their straight-through transmittance (`side(axis, o)`: the
 /// face between the columns `o` and `o + 1` cells from the cell's along `e1` (axis 1) or `e2`
@@ -360,7 +366,7 @@ fn arriving(
         for (dx, wx) in [(0, 1.0 - fx), (1, fx)] {
             let (ci, cj) = (x0 as i32 + dx, y0 as i32 + dy);
             let w = wx * wy;
-            if w == 0.0 || ci < 0 || cj < 0 || ci >= n || cj >= n {
+            if w == 0.0 || ci < -1 || cj < -1 || ci > n || cj > n {
                 continue;
             }
             // Every face between the tap's column (row) and the cell's.
@@ -371,7 +377,7 @@ fn arriving(
             for c in cj.min(j)..cj.max(j) {
                 t *= side(2, c - j);
             }
-            for (o, v) in out.iter_mut().zip(slice[(ci + n * cj) as usize]) {
+            for (o, v) in out.iter_mut().zip(slice[((ci + 1) + (n + 2) * (cj + 1)) as usize]) {
                 *o += w * t * v;
             }
         }
@@ -427,26 +433,34 @@ pub fn sweep_along(
 ) -> ShGrid {
     let n = injected.resolution as i32;
     let mut out = injected.clone();
+    // Each slice with a border of one cell (-1 to n across): light the dither moves out across
+    // the volume's sides comes back; the border is carried like the slice, receives nothing and
+    // holds no geometry.
+    let m = n + 2;
     for (b, &bin) in bins.iter().enumerate() {
         // Bins in the order of sweep_bins: the index within its face is what the GPU adds.
         let within = (b as u32) % (bin_count_per_face(bins.len()));
-        let mut previous = vec![[0.0; 3]; (n * n) as usize];
+        let mut previous = vec![[0.0; 3]; (m * m) as usize];
         for t in 0..n {
             let s = if bin.sign > 0 { t } else { n - 1 - t };
-            let mut next = vec![[0.0; 3]; (n * n) as usize];
-            for j in 0..n {
-                for i in 0..n {
+            let mut next = vec![[0.0; 3]; (m * m) as usize];
+            for j in -1..=n {
+                for i in -1..=n {
                     let c = cell_at(bin.axis, s, i, j);
                     let side =
                         |along: usize, o: i32| occlusion.map_or(1.0, |occ| occ.face(c, (bin.axis + along) % 3, o));
                     let shift = bin.shift + phase.map_or(DVec2::ZERO, |p| dither(t as u32 + p + within));
                     let arriving = if t == 0 { [0.0; 3] } else { arriving(&previous, n, (i, j), shift, side) };
-                    let idx = out.index(c).expect("inside");
+                    let at = ((i + 1) + m * (j + 1)) as usize;
+                    let Some(idx) = out.index(c) else {
+                        next[at] = arriving;
+                        continue;
+                    };
                     let leaving = occlusion.map_or(1.0, |o| o.bins.leaving(c, &bin));
                     for ch in 0..3 {
                         sh::sh_add_scaled(&mut out.cells[idx][ch], &bin.basis, arriving[ch]);
                         let emitted = sh::sh_dot(&injected.cells[idx][ch], &bin.basis) / bin.projected;
-                        next[(i + n * j) as usize][ch] = leaving * arriving[ch] + emitted;
+                        next[at][ch] = leaving * arriving[ch] + emitted;
                     }
                 }
             }
