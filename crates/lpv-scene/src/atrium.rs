@@ -8,7 +8,7 @@
 //! the +z gallery faces away from the sun: both receive only indirect light, much of it
 //! coloured by the banners.
 
-use crate::{push_box, Camera, Light, Material, Mesh, Scene};
+use crate::{push_box, push_union_of_boxes, Camera, Light, Material, Mesh, Scene};
 use glam::Vec3;
 
 const LENGTH: f32 = 30.0;
@@ -29,6 +29,22 @@ fn slab(mesh: &mut Mesh, min: [f32; 3], max: [f32; 3]) {
     push_box(mesh, Vec3::from(min), Vec3::from(max));
 }
 
+/// The courtyard's one solid: boxes `(min, max, part)`, the part `STONE` or `PAVING` (the
+/// meshes `push_union_of_boxes` fills).
+#[derive(Default)]
+struct Masonry {
+    boxes: Vec<(Vec3, Vec3, usize)>,
+}
+
+impl Masonry {
+    const STONE: usize = 0;
+    const PAVING: usize = 1;
+
+    fn add(&mut self, part: usize, min: [f32; 3], max: [f32; 3]) {
+        self.boxes.push((Vec3::from(min), Vec3::from(max), part));
+    }
+}
+
 pub(crate) fn atrium() -> Scene {
     let materials = vec![
         Material::diffuse("sandstone", Vec3::new(0.6, 0.55, 0.45), true),
@@ -38,15 +54,18 @@ pub(crate) fn atrium() -> Scene {
         Material::diffuse("banner_blue", Vec3::new(0.05, 0.1, 0.6), true),
     ];
     let (hl, hw) = (0.5 * LENGTH, 0.5 * WIDTH);
-    let mut stone = Mesh::new("stone", 0);
-    let mut floor = Mesh::new("floor", 1);
-    slab(&mut floor, [-hl, -0.2, -hw], [hl, 0.0, hw]);
+    // The courtyard is one solid (`push_union_of_boxes`): as separate boxes, the columns'
+    // tops sat on the lintels' lower edges and the balustrades' top faces ran inside the
+    // columns up to their fronts, lines through which the camera saw a lintel's underside or
+    // a balustrade's top on a column's face (issue 23).
+    let mut masonry = Masonry::default();
+    masonry.add(Masonry::PAVING, [-hl, -0.2, -hw], [hl, 0.0, hw]);
     // Outer walls, 0.3 m thick.
     for s in [-1.0f32, 1.0] {
         let z = s * hw;
-        slab(&mut stone, [-hl, 0.0, z.min(z + 0.3 * s)], [hl, HEIGHT, z.max(z + 0.3 * s)]);
+        masonry.add(Masonry::STONE, [-hl, 0.0, z.min(z + 0.3 * s)], [hl, HEIGHT, z.max(z + 0.3 * s)]);
         let x = s * hl;
-        slab(&mut stone, [x.min(x + 0.3 * s), 0.0, -hw], [x.max(x + 0.3 * s), HEIGHT, hw]);
+        masonry.add(Masonry::STONE, [x.min(x + 0.3 * s), 0.0, -hw], [x.max(x + 0.3 * s), HEIGHT, hw]);
     }
     let mut banners = [Mesh::new("banners_red", 2), Mesh::new("banners_green", 3), Mesh::new("banners_blue", 4)];
     for s in [-1.0f32, 1.0] {
@@ -54,21 +73,21 @@ pub(crate) fn atrium() -> Scene {
         let (zlo, zhi) = (front.min(back), front.max(back));
         // Gallery floors and roof.
         for y in [FLOOR_1, FLOOR_2] {
-            slab(&mut stone, [-hl, y, zlo], [hl, y + SLAB, zhi]);
+            masonry.add(Masonry::STONE, [-hl, y, zlo], [hl, y + SLAB, zhi]);
         }
         // Lintels along the column line, a balustrade on the upper floor.
         let (flo, fhi) = (front - 0.5 * COLUMN, front + 0.5 * COLUMN);
         for y in [FLOOR_1 - 0.6, FLOOR_2 - 0.6] {
-            slab(&mut stone, [-hl, y, flo], [hl, y + 0.6, fhi]);
+            masonry.add(Masonry::STONE, [-hl, y, flo], [hl, y + 0.6, fhi]);
         }
-        slab(&mut stone, [-hl, FLOOR_1 + SLAB, flo], [hl, FLOOR_1 + SLAB + 1.0, fhi]);
+        masonry.add(Masonry::STONE, [-hl, FLOOR_1 + SLAB, flo], [hl, FLOOR_1 + SLAB + 1.0, fhi]);
         // Columns on both floors, one per bay.
         let bays = (LENGTH / BAY) as i32;
         for i in 1..bays {
             let x = -hl + i as f32 * BAY;
             let (xlo, xhi) = (x - 0.5 * COLUMN, x + 0.5 * COLUMN);
-            slab(&mut stone, [xlo, 0.0, flo], [xhi, FLOOR_1 - 0.6, fhi]);
-            slab(&mut stone, [xlo, FLOOR_1 + SLAB, flo], [xhi, FLOOR_2 - 0.6, fhi]);
+            masonry.add(Masonry::STONE, [xlo, 0.0, flo], [xhi, FLOOR_1 - 0.6, fhi]);
+            masonry.add(Masonry::STONE, [xlo, FLOOR_1 + SLAB, flo], [xhi, FLOOR_2 - 0.6, fhi]);
             // Banners in every bay of the sunlit (-z) side, hanging in front of the upper
             // gallery, red, green and blue along the courtyard: their light crosses it into
             // the shaded gallery.
@@ -80,7 +99,9 @@ pub(crate) fn atrium() -> Scene {
             }
         }
     }
-    let mut meshes = vec![floor, stone];
+    let mut parts = [Mesh::new("stone", 0), Mesh::new("floor", 1)];
+    push_union_of_boxes(&mut parts, &masonry.boxes);
+    let mut meshes = Vec::from(parts);
     meshes.extend(banners);
     let e = SUN_ELEVATION_DEG.to_radians();
     Scene {

@@ -13,7 +13,7 @@
 //! The front wall closes the box for light but is one-sided, facing in: the camera outside
 //! looks through its back face, which is culled, as in the classic Cornell box view.
 
-use crate::{push_box, Camera, Light, Material, Mesh, Scene};
+use crate::{push_box, push_union_of_boxes, Camera, Light, Material, Mesh, Scene};
 use glam::{Quat, Vec3};
 
 const WHITE: Vec3 = Vec3::new(0.725, 0.71, 0.68);
@@ -70,15 +70,27 @@ pub(crate) fn cornell() -> Scene {
     front.indices = vec![0, 1, 2, 0, 2, 3];
     // Block orientation: 17 degrees about +Y, as in cornell_sun (quaternion y = +-0.147809).
     let tilt = 2.0 * 0.147_809_41_f32.asin();
+    // The box is one solid of slabs (`push_union_of_boxes`): separate slabs meeting at
+    // T-junctions left a dotted line of pixels along the ceiling opening's edges through which
+    // the camera saw the slabs' side faces (issue 23). The visible surfaces are the slabs'.
+    let shell = [
+        ([-0.55, -0.05, -0.55], [0.55, 0.0, 0.55], 0),
+        ([-0.55, 0.0, -0.55], [0.55, 1.0, -0.5], 0),
+        ([-0.55, 0.0, -0.5], [-0.5, 1.0, 0.55], 1),
+        ([0.5, 0.0, -0.5], [0.55, 1.0, 0.55], 2),
+        ([-0.55, 1.0, -0.55], [OPENING_X.0, 1.05, 0.55], 0),
+        ([OPENING_X.1, 1.0, -0.55], [0.55, 1.05, 0.55], 0),
+        ([OPENING_X.0, 1.0, -0.55], [OPENING_X.1, 1.05, OPENING_Z.0], 0),
+        ([OPENING_X.0, 1.0, OPENING_Z.1], [OPENING_X.1, 1.05, 0.55], 0),
+    ]
+    .map(|(lo, hi, part)| (Vec3::from(lo), Vec3::from(hi), part));
+    let mut parts = [mesh("white_shell", 0), mesh("left_wall_red", 1), mesh("right_wall_green", 2)];
+    push_union_of_boxes(&mut parts, &shell);
+    let [white, red, green] = parts;
     let meshes = vec![
-        slab("floor", 0, [-0.55, -0.05, -0.55], [0.55, 0.0, 0.55]),
-        slab("back_wall", 0, [-0.55, 0.0, -0.55], [0.55, 1.0, -0.5]),
-        slab("left_wall_red", 1, [-0.55, 0.0, -0.5], [-0.5, 1.0, 0.55]),
-        slab("right_wall_green", 2, [0.5, 0.0, -0.5], [0.55, 1.0, 0.55]),
-        slab("ceiling_xlo", 0, [-0.55, 1.0, -0.55], [OPENING_X.0, 1.05, 0.55]),
-        slab("ceiling_xhi", 0, [OPENING_X.1, 1.0, -0.55], [0.55, 1.05, 0.55]),
-        slab("ceiling_zlo", 0, [OPENING_X.0, 1.0, -0.55], [OPENING_X.1, 1.05, OPENING_Z.0]),
-        slab("ceiling_zhi", 0, [OPENING_X.0, 1.0, OPENING_Z.1], [OPENING_X.1, 1.05, 0.55]),
+        white,
+        red,
+        green,
         front,
         block("short_block", Vec3::splat(0.15), Vec3::new(0.185, 0.15, 0.17), -tilt),
         block("tall_block", Vec3::new(0.15, 0.3, 0.15), Vec3::new(-0.17, 0.3, -0.28), tilt),

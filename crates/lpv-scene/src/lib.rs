@@ -330,6 +330,10 @@ fn non_negative(v: Vec3) -> bool {
 }
 
 /// Appends a closed box `[min, max]` with flat outward normals to `mesh`.
+///
+/// Each corner takes its coordinates from `min` and `max` as they are, not through arithmetic
+/// that rounds, so that boxes that meet share bit-identical vertices: only then does the
+/// rasteriser draw the edge two of them share without a crack (see [`push_union_of_boxes`]).
 pub fn push_box(mesh: &mut Mesh, min: Vec3, max: Vec3) {
     // Each face: outward normal and two tangent axes (u x v = normal, so corners run CCW).
     let faces = [
@@ -340,12 +344,11 @@ pub fn push_box(mesh: &mut Mesh, min: Vec3, max: Vec3) {
         (Vec3::Z, Vec3::X, Vec3::Y),
         (Vec3::NEG_Z, Vec3::Y, Vec3::X),
     ];
-    let centre = 0.5 * (min + max);
-    let half = 0.5 * (max - min);
     for (n, u, v) in faces {
         let base = mesh.positions.len() as u32;
         for (su, sv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            mesh.positions.push(centre + (n + u * su + v * sv) * half);
+            let corner = n + u * su + v * sv;
+            mesh.positions.push(Vec3::select(corner.cmpgt(Vec3::ZERO), max, min));
             mesh.normals.push(n);
             mesh.uvs.push(glam::Vec2::new(0.5 * (su + 1.0), 0.5 * (1.0 - sv)));
         }
@@ -353,29 +356,250 @@ pub fn push_box(mesh: &mut Mesh, min: Vec3, max: Vec3) {
     }
 }
 
+/// Appends the closed surface of the union of axis-aligned boxes `(min, max, part)` to
+/// `parts[part]` (one mesh per material, say), with flat outward normals: the parts' boxes
+/// make one solid, and only where it meets the open air is there a face.
+///
+/// Every face is a cell face of the grid that all the boxes' coordinates cut space into, so
+/// neighbouring faces meet edge to edge with shared, bit-identical vertices: no T-junction
+/// (a vertex of one face on the edge of another, where the rasteriser leaves pixels on the line
+/// to neither face), and no face inside the solid whose edge lies on a visible face (where two
+/// boxes overlap or touch, such a face ties with the visible one in depth on that line and
+/// shows through it). Both left the camera seeing a slab's side face, its inside or the
+/// background through the lines where separate boxes met (issue 23). Where boxes of two parts
+/// overlap, the later box owns the cell.
+pub fn push_union_of_boxes(parts: &mut [Mesh], boxes: &[(Vec3, Vec3, usize)]) {
+    let axis = |k: usize| {
+        let mut c: Vec<f32> = boxes.iter().flat_map(|(lo, hi, _)| [lo[k], hi[k]]).collect();
+        c.sort_by(f32::total_cmp);
+        c.dedup();
+        c
+    };
+    let coords = [axis(0), axis(1), axis(2)];
+    let n = coords.each_ref().map(|c| c.len().saturating_sub(1));
+    let owner = |i: [usize; 3]| -> Option<usize> {
+        let centre = Vec3::from_array(std::array::from_fn(|k| 0.5 * (coords[k][i[k]] + coords[k][i[k] + 1])));
+        boxes.iter().rev().find(|(lo, hi, _)| centre.cmpgt(*lo).all() && centre.cmplt(*hi).all()).map(|b| b.2)
+    };
+    let mut cells = vec![None; n[0] * n[1] * n[2]];
+    for x in 0..n[0] {
+        for y in 0..n[1] {
+            for z in 0..n[2] {
+                cells[(x * n[1] + y) * n[2] + z] = owner([x, y, z]);
+            }
+        }
+    }
+    let solid = |i: [i64; 3]| {
+        (0..3).all(|k| i[k] >= 0 && (i[k] as usize) < n[k])
+            && cells[((i[0] as usize) * n[1] + i[1] as usize) * n[2] + i[2] as usize].is_some()
+    };
+    for x in 0..n[0] {
+        for y in 0..n[1] {
+            for z in 0..n[2] {
+                let Some(part) = cells[(x * n[1] + y) * n[2] + z] else { continue };
+                let cell = [x, y, z];
+                // Each face: its axis, which side, and the two other axes in the order that
+                // makes its corners run counter-clockwise seen from outside.
+                for (k, side) in [(0, 1), (0, 0), (1, 1), (1, 0), (2, 1), (2, 0)] {
+                    let mut neighbour = cell.map(|c| c as i64);
+                    neighbour[k] += if side == 1 { 1 } else { -1 };
+                    if solid(neighbour) {
+                        continue;
+                    }
+                    let (u, v) = if side == 1 { ((k + 1) % 3, (k + 2) % 3) } else { ((k + 2) % 3, (k + 1) % 3) };
+                    let mesh = &mut parts[part];
+                    let base = mesh.positions.len() as u32;
+                    let mut normal = Vec3::ZERO;
+                    normal[k] = if side == 1 { 1.0 } else { -1.0 };
+                    for (su, sv) in [(0, 0), (1, 0), (1, 1), (0, 1)] {
+                        let mut p = Vec3::ZERO;
+                        p[k] = coords[k][cell[k] + side];
+                        p[u] = coords[u][cell[u] + su];
+                        p[v] = coords[v][cell[v] + sv];
+                        mesh.positions.push(p);
+                        mesh.normals.push(normal);
+                        mesh.uvs.push(glam::Vec2::new(su as f32, 1.0 - sv as f32));
+                    }
+                    mesh.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DVec3;
+
+    /// The T-junctions inside the flat surfaces of `scene`: places where two coplanar triangles
+    /// facing the same way have edges that overlap along part of a line without sharing both
+    /// ends, and the surface goes on, in the open, at both sides of that line. There the
+    /// rasteriser computes the two edges from different vertices and leaves pixels on the line
+    /// to neither triangle: the camera sees through to what lies behind (a slab's side face, the
+    /// background). Where the surface ends at the line (a silhouette) or goes on inside another
+    /// box (where two boxes touch), nothing shows that would not show anyway.
+    /// Returns the midpoints of the overlaps.
+    fn t_junctions(scene: &Scene) -> Vec<DVec3> {
+        let tris: Vec<[DVec3; 3]> = scene
+            .meshes
+            .iter()
+            .flat_map(|m| m.indices.chunks_exact(3).map(|t| [0, 1, 2].map(|k| m.positions[t[k] as usize].as_dvec3())))
+            .collect();
+        let normal = |t: &[DVec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+        let coplanar = |a: &[DVec3; 3], b: &[DVec3; 3]| {
+            normal(a).dot(normal(b)) > 1.0 - 1e-9 && normal(a).dot(b[0] - a[0]).abs() < 1e-6
+        };
+        // Inside or on the boundary of `t` (`p` in its plane).
+        let covers = |t: &[DVec3; 3], p: DVec3| {
+            let n = (t[1] - t[0]).cross(t[2] - t[0]);
+            (0..3).all(|k| (t[(k + 1) % 3] - t[k]).cross(p - t[k]).dot(n) >= 0.0)
+        };
+        let mut found = vec![];
+        for (i, a) in tris.iter().enumerate() {
+            for b in &tris[i + 1..] {
+                if !coplanar(a, b) {
+                    continue;
+                }
+                for ka in 0..3 {
+                    let (a0, a1) = (a[ka], a[(ka + 1) % 3]);
+                    for kb in 0..3 {
+                        let (b0, b1) = (b[kb], b[(kb + 1) % 3]);
+                        if (a0 == b0 && a1 == b1) || (a0 == b1 && a1 == b0) {
+                            continue;
+                        }
+                        let d = (a1 - a0).normalize();
+                        let off_line = |p: DVec3| (p - a0 - d * d.dot(p - a0)).length();
+                        if off_line(b0) > 1e-6 || off_line(b1) > 1e-6 {
+                            continue;
+                        }
+                        let (s0, s1) = (d.dot(b0 - a0), d.dot(b1 - a0));
+                        let (lo, hi) = (s0.min(s1).max(0.0), s0.max(s1).min((a1 - a0).length()));
+                        if hi - lo < 1e-6 {
+                            continue;
+                        }
+                        let mid = a0 + d * (0.5 * (lo + hi));
+                        let side = normal(a).cross(d) * 1e-4;
+                        let surface_at = |p: DVec3| tris.iter().any(|t| coplanar(a, t) && covers(t, p));
+                        let shows = |p: DVec3| surface_at(p) && !inside_solid(&tris, p + 1e-4 * normal(a));
+                        if shows(mid + side) && shows(mid - side) {
+                            found.push(mid);
+                        }
+                    }
+                }
+            }
+        }
+        found
+    }
+
+    /// Whether `p` lies inside a closed box, boxes overlapping or not: along a ray from `p`,
+    /// leaving a box (crossing a face from its back) counts +1 and entering one -1, so the sum
+    /// is the number of boxes around `p`. The median over five directions, so that an open
+    /// surface (cornell's one-sided front wall) that one ray crosses does not decide.
+    fn inside_solid(tris: &[[DVec3; 3]], p: DVec3) -> bool {
+        let dirs = [
+            DVec3::new(0.31, 0.77, 0.55),
+            DVec3::new(-0.62, 0.13, 0.77),
+            DVec3::new(0.45, -0.71, -0.23),
+            DVec3::new(-0.37, -0.29, -0.88),
+            DVec3::new(0.91, 0.05, -0.41),
+        ];
+        let mut windings = dirs.map(|d| {
+            let d = d.normalize();
+            tris.iter()
+                .map(|t| {
+                    let (e1, e2) = (t[1] - t[0], t[2] - t[0]);
+                    let q = d.cross(e2);
+                    let det = e1.dot(q);
+                    let s = p - t[0];
+                    let (u, r) = (s.dot(q) / det, s.cross(e1));
+                    let (v, t_hit) = (d.dot(r) / det, e2.dot(r) / det);
+                    let crosses = det.abs() > 1e-300 && u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t_hit > 0.0;
+                    match (crosses, e1.cross(e2).dot(d) > 0.0) {
+                        (false, _) => 0,
+                        (true, true) => 1,
+                        (true, false) => -1,
+                    }
+                })
+                .sum::<i32>()
+        });
+        windings.sort();
+        windings[2] > 0
+    }
 
     #[test]
-    fn box_faces_are_ccw_seen_from_outside() {
-        let mut m = Mesh::new("b", 0);
-        push_box(&mut m, Vec3::new(-1.0, 0.0, 2.0), Vec3::new(1.0, 0.5, 3.0));
-        assert_eq!(m.indices.len(), 36);
-        for t in m.indices.chunks(3) {
-            let [a, b, c] = [t[0], t[1], t[2]].map(|i| m.positions[i as usize]);
-            let geo = (b - a).cross(c - a).normalize();
-            assert!(geo.dot(m.normals[t[0] as usize]) > 0.999, "winding {geo} vs normal {}", m.normals[t[0] as usize]);
+    fn no_built_in_scene_has_a_t_junction_inside_a_surface() {
+        let mut report = vec![];
+        for name in BUILTIN {
+            let s = Scene::builtin(name).unwrap();
+            let found = t_junctions(&s);
+            if !found.is_empty() {
+                report.push(format!("{name}: {} T-junctions, at {:?}", found.len(), &found[..found.len().min(600)]));
+            }
         }
-        let s = Scene {
+        assert!(report.is_empty(), "{}", report.join("\n"));
+    }
+
+    /// A ceiling with an opening, from four slabs along the opening's sides as the built-in
+    /// scenes had it.
+    fn ceiling_slabs() -> Vec<(Vec3, Vec3, usize)> {
+        vec![
+            (Vec3::new(-1.0, 2.0, -1.0), Vec3::new(-0.6, 2.1, 1.0), 0),
+            (Vec3::new(-0.2, 2.0, -1.0), Vec3::new(1.0, 2.1, 1.0), 0),
+            (Vec3::new(-0.6, 2.0, -1.0), Vec3::new(-0.2, 2.1, 0.1), 0),
+            (Vec3::new(-0.6, 2.0, 0.3), Vec3::new(-0.2, 2.1, 1.0), 0),
+        ]
+    }
+
+    #[test]
+    fn a_union_of_boxes_is_closed_without_t_junctions_and_keeps_its_opening() {
+        let scene = |m: Mesh| Scene {
             name: "t".into(),
             meshes: vec![m],
             materials: vec![Material::diffuse("w", Vec3::ONE, true)],
             ..Default::default()
         };
-        let (lo, hi) = s.bounds().unwrap();
-        assert_eq!((lo, hi), (Vec3::new(-1.0, 0.0, 2.0), Vec3::new(1.0, 0.5, 3.0)));
+        let mut separate = Mesh::new("ceiling", 0);
+        for (lo, hi, _) in ceiling_slabs() {
+            push_box(&mut separate, lo, hi);
+        }
+        assert!(!t_junctions(&scene(separate)).is_empty(), "the test finds the four slabs' T-junctions");
+        let mut parts = [Mesh::new("ceiling", 0)];
+        push_union_of_boxes(&mut parts, &ceiling_slabs());
+        let [m] = parts;
+        let s = scene(m);
         s.validate().unwrap();
+        assert_eq!(t_junctions(&s), vec![]);
+        let tris: Vec<[DVec3; 3]> = s.meshes[0]
+            .indices
+            .chunks(3)
+            .map(|t| [0, 1, 2].map(|k| s.meshes[0].positions[t[k] as usize].as_dvec3()))
+            .collect();
+        for t in &tris {
+            let n = s.meshes[0].normals[0];
+            assert!((t[1] - t[0]).cross(t[2] - t[0]).length() > 0.0, "degenerate {t:?} {n}");
+        }
+        // Every edge is shared by exactly two triangles: closed, and no T-junction anywhere.
+        let mut edges = std::collections::HashMap::new();
+        for t in s.meshes[0].indices.chunks(3) {
+            for k in 0..3 {
+                let (a, b) = (s.meshes[0].positions[t[k] as usize], s.meshes[0].positions[t[(k + 1) % 3] as usize]);
+                let key = if a.to_array() < b.to_array() {
+                    (a.to_array().map(f32::to_bits), b.to_array().map(f32::to_bits))
+                } else {
+                    (b.to_array().map(f32::to_bits), a.to_array().map(f32::to_bits))
+                };
+                *edges.entry(key).or_insert(0) += 1;
+            }
+        }
+        assert!(
+            edges.values().all(|&c| c == 2),
+            "edges used other than twice: {:?}",
+            edges.values().filter(|&&c| c != 2).count()
+        );
+        assert!(!inside_solid(&tris, DVec3::new(-0.4, 2.05, 0.2)), "the opening is closed");
+        assert!(inside_solid(&tris, DVec3::new(-0.4, 2.05, 0.5)) && inside_solid(&tris, DVec3::new(0.5, 2.05, 0.2)));
+        assert!(!inside_solid(&tris, DVec3::new(0.5, 2.15, 0.2)) && !inside_solid(&tris, DVec3::new(0.5, 1.95, 0.2)));
     }
 
     #[test]

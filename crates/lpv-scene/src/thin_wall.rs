@@ -4,7 +4,7 @@
 //! room B, each looking at the shared wall. Whatever indirect light room B shows has leaked
 //! through the wall: leak = mean indirect luminance seen by camera 1 / by camera 0.
 
-use crate::{push_box, Camera, Light, Material, Mesh, Scene};
+use crate::{push_box, push_union_of_boxes, Camera, Light, Material, Mesh, Scene};
 use glam::Vec3;
 
 /// Outer walls, floor and roof.
@@ -28,19 +28,27 @@ fn slab(mesh: &mut Mesh, min: [f32; 3], max: [f32; 3]) {
 
 pub(crate) fn thin_wall() -> Scene {
     let (l, h, d, t) = (HALF_LENGTH, HEIGHT, HALF_DEPTH, SHELL);
-    let mut walls = Mesh::new("walls", 0);
-    slab(&mut walls, [-l - t, -t, -d - t], [l + t, 0.0, d + t]); // floor
-    slab(&mut walls, [-l - t, 0.0, -d - t], [-l, h, d + t]); // room A's end wall
-    slab(&mut walls, [l, 0.0, -d - t], [l + t, h, d + t]); // room B's end wall
-    slab(&mut walls, [-l, 0.0, -d - t], [l, h, -d]); // back
-    slab(&mut walls, [-l, 0.0, d], [l, h, d + t]); // front
-                                                   // Roof: closed over room B, a 0.6 m square opening over the middle of room A.
+    // One solid (`push_union_of_boxes`), watertight where its slabs meet: separate slabs made
+    // T-junctions along the roof opening's edges and where the walls meet the floor and the
+    // roof, through which the camera sees a slab's side face or inside (issue 23).
     let (ox, hw) = (-0.5 * l, 0.3);
-    slab(&mut walls, [0.0, h, -d - t], [l + t, h + t, d + t]);
-    slab(&mut walls, [-l - t, h, -d - t], [ox - hw, h + t, d + t]);
-    slab(&mut walls, [ox + hw, h, -d - t], [0.0, h + t, d + t]);
-    slab(&mut walls, [ox - hw, h, -d - t], [ox + hw, h + t, -hw]);
-    slab(&mut walls, [ox - hw, h, hw], [ox + hw, h + t, d + t]);
+    let slabs = [
+        ([-l - t, -t, -d - t], [l + t, 0.0, d + t]), // floor
+        ([-l - t, 0.0, -d - t], [-l, h, d + t]),     // room A's end wall
+        ([l, 0.0, -d - t], [l + t, h, d + t]),       // room B's end wall
+        ([-l, 0.0, -d - t], [l, h, -d]),             // back
+        ([-l, 0.0, d], [l, h, d + t]),               // front
+        // Roof: closed over room B, a 0.6 m square opening over the middle of room A.
+        ([0.0, h, -d - t], [l + t, h + t, d + t]),
+        ([-l - t, h, -d - t], [ox - hw, h + t, d + t]),
+        ([ox + hw, h, -d - t], [0.0, h + t, d + t]),
+        ([ox - hw, h, -d - t], [ox + hw, h + t, -hw]),
+        ([ox - hw, h, hw], [ox + hw, h + t, d + t]),
+    ]
+    .map(|(lo, hi)| (Vec3::from(lo), Vec3::from(hi), 0));
+    let mut parts = [Mesh::new("walls", 0)];
+    push_union_of_boxes(&mut parts, &slabs);
+    let [walls] = parts;
     let mut shared = Mesh::new("shared_wall", 0);
     let w = 0.5 * shared_wall_thickness();
     slab(&mut shared, [-w, 0.0, -d], [w, h, d]);
