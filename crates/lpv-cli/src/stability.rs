@@ -1,6 +1,7 @@
 //! `lpv stability`: flicker of the indirect light while the volume follows a point that moves
-//! in sub-cell steps (what stabilization removes), and while the sun turns slowly (what RSM
-//! resampling costs), each with stabilization on and off.
+//! in sub-cell steps (what stabilization removes), while the sun turns slowly (what RSM
+//! resampling costs), and while the camera orbits slowly (the geometry volume takes the
+//! camera's surfels), each with stabilization on and off.
 //!
 //! Flicker of a run = mean over consecutive frame pairs of
 //! `mean |Y(t) - Y(t-1)| / mean (Y(t) + Y(t-1)) / 2`, with `Y` the indirect luminance per pixel.
@@ -28,6 +29,11 @@ pub struct StabilityArgs {
     /// Degrees the sun's azimuth turns per frame in the sun-turning runs.
     #[arg(long, default_value_t = 0.25, allow_hyphen_values = true)]
     sun_step: f32,
+    /// Degrees the camera orbits its target (about its up axis) per frame in the camera runs,
+    /// the sun and the volume still: the geometry volume takes the camera's surfels, so the
+    /// light can change when only the camera moves.
+    #[arg(long, default_value_t = 0.25, allow_hyphen_values = true)]
+    camera_step: f32,
     /// Also write the figures as JSON to this file.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -35,6 +41,9 @@ pub struct StabilityArgs {
 
 /// Radius (cells) of the circle the volume's centre follows.
 const RADIUS_CELLS: f32 = 1.5;
+
+/// Frames rendered before each run: two periods of the sweep's direction jitter.
+const WARM_UP_FRAMES: u32 = 2 * lpv::reference::sweep::JITTER_PERIOD;
 
 /// Flicker between two indirect images.
 fn flicker(prev: &[[f32; 3]], cur: &[[f32; 3]]) -> f64 {
@@ -54,6 +63,7 @@ fn flicker(prev: &[[f32; 3]], cur: &[[f32; 3]]) -> f64 {
 struct Runs {
     moving: f64,
     sun: f64,
+    camera: f64,
 }
 
 fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::RenderSettings, String)> {
@@ -83,7 +93,7 @@ fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::R
     let normal = Vec3::new(1.0, 2.0, 3.0).normalize();
     let u = normal.cross(Vec3::Y).normalize();
     let v = normal.cross(u);
-    let bar = crate::progress::bar(2 * args.frames as u64, "frames");
+    let bar = crate::progress::bar(3 * args.frames as u64, "frames");
     bar.set_message(if stabilize { "stabilization on " } else { "stabilization off" });
     let frame = |r: &mut Renderer| -> Result<Vec<[f32; 3]>> {
         r.render(&ctx, None)?;
@@ -91,6 +101,17 @@ fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::R
         Ok(r.read_images(&ctx)?.indirect)
     };
 
+    // Each run starts once the sweep's history has settled at its first position (two jitter
+    // periods): the runs measure an animation under way, not the convergence after a cut
+    // (docs/technique.md, "Temporal jitter of the sweep", states that).
+    let settle = |r: &mut Renderer| -> Result<()> {
+        for _ in 0..WARM_UP_FRAMES {
+            r.render(&ctx, None)?;
+        }
+        Ok(())
+    };
+    r.set_volume_centre(centre + RADIUS_CELLS * cell * u, cell)?;
+    settle(&mut r)?;
     let mut prev: Option<Vec<[f32; 3]>> = None;
     let mut moving = 0.0;
     for t in 0..args.frames {
@@ -104,6 +125,8 @@ fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::R
     }
 
     r.set_volume_centre(centre, cell)?;
+    r.set_sun_direction(0, sun0)?;
+    settle(&mut r)?;
     let mut prev: Option<Vec<[f32; 3]>> = None;
     let mut sun = 0.0;
     for t in 0..args.frames {
@@ -115,9 +138,28 @@ fn measure(args: &StabilityArgs, stabilize: bool) -> Result<(Runs, lpv_render::R
         }
         prev = Some(img);
     }
+
+    r.set_sun_direction(0, sun0)?;
+    let Some(cam0) = camera.clone().or_else(|| scene.cameras.iter().flatten().next().cloned()) else {
+        bail!("the camera-orbiting measurement needs a camera; the scene has none (try --eye and --target)");
+    };
+    r.set_camera(&cam0)?;
+    settle(&mut r)?;
+    let mut prev: Option<Vec<[f32; 3]>> = None;
+    let mut orbit = 0.0;
+    for t in 0..args.frames {
+        let turn = glam::Quat::from_axis_angle(cam0.up.normalize(), (args.camera_step * t as f32).to_radians());
+        let cam = lpv_scene::Camera { eye: cam0.target + turn * (cam0.eye - cam0.target), ..cam0.clone() };
+        r.set_camera(&cam)?;
+        let img = frame(&mut r)?;
+        if let Some(p) = &prev {
+            orbit += flicker(p, &img);
+        }
+        prev = Some(img);
+    }
     bar.finish_and_clear();
     let pairs = (args.frames - 1) as f64;
-    Ok((Runs { moving: moving / pairs, sun: sun / pairs }, settings, ctx.info.name.clone()))
+    Ok((Runs { moving: moving / pairs, sun: sun / pairs, camera: orbit / pairs }, settings, ctx.info.name.clone()))
 }
 
 pub fn run(args: &StabilityArgs) -> Result<()> {
@@ -126,6 +168,9 @@ pub fn run(args: &StabilityArgs) -> Result<()> {
     }
     if !(args.sun_step.is_finite() && args.sun_step.abs() <= 45.0) {
         bail!("--sun-step {} must be a number of degrees between -45 and 45", args.sun_step);
+    }
+    if !(args.camera_step.is_finite() && args.camera_step.abs() <= 45.0) {
+        bail!("--camera-step {} must be a number of degrees between -45 and 45", args.camera_step);
     }
     let (snapped, settings, device) = measure(args, true)?;
     let (unsnapped, _, _) = measure(args, false)?;
@@ -142,6 +187,10 @@ pub fn run(args: &StabilityArgs) -> Result<()> {
     println!(
         "{}: sun turning {} degrees per frame: flicker {:.5} snapped, {:.5} unsnapped",
         args.view.scene, args.sun_step, snapped.sun, unsnapped.sun
+    );
+    println!(
+        "{}: camera orbiting {} degrees per frame: flicker {:.5} snapped, {:.5} unsnapped",
+        args.view.scene, args.camera_step, snapped.camera, unsnapped.camera
     );
     if let Some(path) = &args.json {
         let json = serde_json::json!({
@@ -160,6 +209,11 @@ pub fn run(args: &StabilityArgs) -> Result<()> {
                 "degrees_per_frame": args.sun_step,
                 "flicker_snapped": snapped.sun,
                 "flicker_unsnapped": unsnapped.sun,
+            },
+            "camera_orbiting": {
+                "degrees_per_frame": args.camera_step,
+                "flicker_snapped": snapped.camera,
+                "flicker_unsnapped": unsnapped.camera,
             },
             "settings": settings_json(&settings.lpv),
         });

@@ -17,7 +17,7 @@ fn shared_scene() -> PathBuf {
 /// The indirect relative MAE recorded in docs/results.md ("Reach") for the defaults (32^3, the
 /// sweep transport with 4 bins per face side, geometry volume, dampening, injection shift, the
 /// lookup half a cell out).
-const RECORDED_INDIRECT_REL_MAE: f64 = 0.49;
+const RECORDED_INDIRECT_REL_MAE: f64 = 0.42;
 
 #[test]
 fn cornell_sun_matches_the_path_tracer() {
@@ -56,6 +56,12 @@ fn cornell_sun_matches_the_path_tracer() {
         mae <= RECORDED_INDIRECT_REL_MAE + 0.05,
         "indirect rel MAE {mae:.3} rose more than 5 points above the recorded {RECORDED_INDIRECT_REL_MAE}"
     );
+    // Issue 23: what a person sees, guarded at the recorded figures (docs/results.md, "The
+    // picture"): FLIP of the picture 0.407, band-pass error of the indirect light 0.171.
+    let p = &m["perceptual"];
+    let (flip, band) = (p["picture_flip"].as_f64().unwrap(), p["indirect_bandpass"].as_f64().unwrap());
+    assert!(flip <= 0.407 + 0.02, "picture FLIP {flip:.3} rose above the recorded 0.407");
+    assert!(band <= 0.171 + 0.01, "indirect band-pass error {band:.3} rose above the recorded 0.171");
     assert!(out.join("error_indirect.png").is_file() && out.join("error_direct.png").is_file());
     std::fs::remove_dir_all(&out).ok();
 }
@@ -121,7 +127,7 @@ fn guard_builtin(m: &serde_json::Value, recorded_indirect_mae: f64) {
 #[test]
 fn builtin_cornell_against_its_reference() {
     let m = render_and_compare("cornell", &["cornell"], &builtin_reference("cornell"));
-    guard_builtin(&m, 0.44);
+    guard_builtin(&m, 0.40);
     let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
     assert!((0.5..=2.0).contains(&e), "indirect energy ratio {e}");
     // The bounce light reaches across the box (issue 10): each of the middle three fifths of
@@ -138,7 +144,7 @@ fn builtin_atrium_against_its_reference() {
     // The shaded gallery: without occlusion LPV's leaks through the gallery roof, thinner than a
     // cell, dominate (7.49 with --preset paper); the geometry volume stops them (docs/results.md).
     let m = render_and_compare("atrium", &["atrium", "--camera", "1"], &builtin_reference("atrium"));
-    guard_builtin(&m, 0.38);
+    guard_builtin(&m, 0.40);
     let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
     assert!((0.67..=1.5).contains(&e), "indirect energy ratio {e}");
 }
@@ -146,10 +152,10 @@ fn builtin_atrium_against_its_reference() {
 /// The box lit by a spot light and by a point light (issue 12) against their path-traced
 /// references (tools/reference/cornell-spot and cornell-point, made with glTF's spot falloff):
 /// direct energy within 3 %, indirect energy 0.67 to 1.5, and the indirect error guarded at its
-/// recorded figure (spot 29.0 %, point 24.1 %).
+/// recorded figure (spot 28.4 %, point 21.5 %).
 #[test]
 fn spot_and_point_lit_boxes_against_their_references() {
-    for (name, recorded) in [("cornell-spot", 0.290), ("cornell-point", 0.241)] {
+    for (name, recorded) in [("cornell-spot", 0.284), ("cornell-point", 0.215)] {
         let m = render_and_compare(name, &[name], &builtin_reference(name));
         println!("{name}: {m}");
         let e = m["direct"]["energy"]["luminance"].as_f64().unwrap();

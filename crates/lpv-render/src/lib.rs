@@ -1188,9 +1188,10 @@ impl Renderer {
                 frames.push(frame);
             }
         }
-        // A light map drawn again means its light changed (the sweep's history follows it;
-        // moves of a sun's view it sees by itself, a spot's or a point's intensity it does not).
-        if rsm_uniforms.iter().flatten().chain(&punctual_uniforms).any(Option::is_some) {
+        // A spot's or a point's RSM drawn again means its light changed, which the sweep's
+        // history does not see by itself (a sun's direction and irradiance it does; a sun's RSM
+        // is also drawn again when its window follows the volume, which changes no light).
+        if punctual_uniforms.iter().any(Option::is_some) {
             self.lpv.note_change();
         }
         let mut gpu_suns = Vec::with_capacity(self.suns.len());

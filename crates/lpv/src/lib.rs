@@ -110,8 +110,12 @@ pub struct Settings {
     pub geometry_camera_downsample: u32,
     /// The directional-derivative dampening of the lookup (N.6.3): where the volume's light
     /// grows behind a surface, the part that its gradient says came through the surface is
-    /// removed. On (default): halves the leak the geometry volume leaves (docs/results.md), two
-    /// more lookups per pixel; off: the 2009 paper's plain lookup.
+    /// removed. Off (default; the 2009 paper's plain lookup): with the sweep transport, which
+    /// blocks light crossing walls sideways, the thin-wall leak is 0.0034 without it and 0.0012
+    /// with it, and with the temporal jitter its half-cell central difference turns the
+    /// volume's cell-scale structure into dark blotches (cornell_sun's back wall; the atrium's
+    /// indirect MAE 39.8 % off against 42.6 % on, docs/results.md "The picture"). On: the leak
+    /// of the propagation transport halves, two more lookups per pixel.
     pub dampening: bool,
     /// Multiple bounces (needs the geometry volume): the flux a face blocks is reflected back
     /// with the albedo of the surfaces on it (from the G-buffer, and from the RSMs where the
@@ -250,7 +254,6 @@ impl Settings {
             Preset::Default => Self {
                 light_shift_cells: 0.5,
                 geometry_volume: true,
-                dampening: true,
                 transport: Transport::Sweep,
                 sweep_bins: 4,
                 temporal_window: 10,
@@ -438,11 +441,12 @@ pub struct FrameParams<'a> {
 
 impl FrameParams<'_> {
     /// Every value of the frame that the volume's light depends on but its placement: the
-    /// lights' views and scales, and the camera's (whose surfels block light).
+    /// lights (direction or position, irradiance, texel area) and the camera (whose surfels
+    /// block light). Not the RSMs' windows, which follow the placement: on a snapped lattice
+    /// they hold the same surfels where they overlap.
     fn key(&self) -> Vec<f32> {
         let mut key: Vec<f32> = self.world_from_clip.to_cols_array().to_vec();
         for r in self.rsms {
-            key.extend(r.world_from_light_clip.to_cols_array());
             key.extend(r.light.to_array());
             key.extend(r.irradiance.to_array());
             key.push(r.flux_scale);

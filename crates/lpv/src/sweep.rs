@@ -399,7 +399,10 @@ impl Sweep {
             _ => None,
         };
         let history = if offset.is_some() { t.history } else { History::default() };
-        let moved = offset.is_some_and(|o| o != glam::Vec3::ZERO);
+        // A whole-cell move reads the same light from the previous cells (only cells entering
+        // the volume start afresh): no change. A fractional one resamples the history and moves
+        // the cells' bounds through the geometry: a change.
+        let moved = offset.is_some_and(|o| o != o.round());
         let (alpha, history) = history.next(self.window, changed || moved);
         let u = TemporalUniform { offset: offset.unwrap_or_default().to_array(), alpha };
         queue.write_buffer(&self.temporal, 0, bytemuck::bytes_of(&u));
