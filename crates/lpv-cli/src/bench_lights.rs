@@ -141,7 +141,11 @@ pub(crate) fn run(args: &BenchLightsArgs) -> Result<()> {
         }
     }
     args.technique.cascade_counts()?;
-    let (settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
+    let (mut settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
+    // The cache's light is the difference of two frames, with and without the lights: without
+    // the sweep's temporal jitter, whose history would blend either with the frames before it
+    // (it costs the same either way: the timings compare the three ways at equal settings).
+    settings.lpv.temporal_window = 0;
     let (scene, camera) = args.view.load()?;
     let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, MAX_SPANS).ok_or_else(|| {
         anyhow::anyhow!("adapter '{}' has no timestamp queries, which lpv bench-lights needs", ctx.info.name)

@@ -293,10 +293,12 @@ fn settings_are_refused_before_the_scene_loads() {
 
 #[test]
 fn one_frame_renders_the_same_picture_as_many() {
+    // Without the sweep's temporal jitter, which blends the frames (one frame is then one
+    // jittered frame, docs/technique.md 4e).
     let run = |frames: &str| {
         let out = temp_dir(&format!("frames-{frames}"));
         let r = lpv()
-            .args(["render", "--width", "160", "--height", "90", "--frames", frames, "--out"])
+            .args(["render", "--temporal", "0", "--width", "160", "--height", "90", "--frames", frames, "--out"])
             .arg(&out)
             .output()
             .unwrap();

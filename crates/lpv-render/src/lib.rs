@@ -780,6 +780,12 @@ impl Renderer {
         &self.settings
     }
 
+    /// Drop the history of the sweep's temporal jitter ([`lpv::Cascades::reset_history`]): the
+    /// next frame is taken alone. For a cut, or to measure one setting against another.
+    pub fn reset_history(&self) {
+        self.lpv.reset_history();
+    }
+
     /// Many small point lights (lamps, particles, sparks), replacing the last list: each is
     /// cached in the volume (`lpv.lights`, N.5.6.1) while its range is at most
     /// [`Renderer::light_cache_cells`] cells of the finest cascade, and drawn as a deferred light

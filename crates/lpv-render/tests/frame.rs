@@ -18,6 +18,12 @@ fn small() -> RenderSettings {
     RenderSettings { width: 192, height: 108, ..Default::default() }
 }
 
+/// `s` without the sweep's temporal jitter: every frame alone, so that two frames of one scene
+/// are the same picture and a frame is what the one-frame references compute.
+fn one_frame(s: RenderSettings) -> RenderSettings {
+    RenderSettings { lpv: lpv::Settings { temporal_window: 0, ..s.lpv }, ..s }
+}
+
 #[test]
 fn direct_light_has_physical_units() {
     let ctx = gpu();
@@ -382,7 +388,7 @@ fn stabilized_volume_moves_in_whole_cells_without_changing_the_light() {
 fn light_maps_are_drawn_again_only_when_their_view_changes() {
     let ctx = gpu();
     let scene = Scene::builtin("cornell").unwrap();
-    let mut r = Renderer::new(&ctx, &scene, &small()).unwrap();
+    let mut r = Renderer::new(&ctx, &scene, &one_frame(small())).unwrap();
     let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, 16).expect("lavapipe and real GPUs have timestamp queries");
     let mut frame = |r: &mut Renderer| {
         r.render(&ctx, Some(&mut timer)).unwrap();
@@ -422,7 +428,7 @@ fn light_maps_are_drawn_again_only_when_their_view_changes() {
     let (passes, after) = frame(&mut r);
     assert_eq!(passes, Renderer::PASSES);
     assert!(!same(&first, &after), "turning the sun changed nothing");
-    let mut fresh = Renderer::new(&ctx, &scene, &small()).unwrap();
+    let mut fresh = Renderer::new(&ctx, &scene, &one_frame(small())).unwrap();
     fresh.set_sun_direction(0, turned).unwrap();
     fresh.render(&ctx, None).unwrap();
     assert!(same(&fresh.read_images(&ctx).unwrap(), &after), "cached and fresh light maps differ");
@@ -870,7 +876,7 @@ fn small_lights_cached_in_the_volume_match_the_reference_lookup() {
     use glam::DVec3;
     use lpv::reference::{self, lights::PointLight};
     let ctx = gpu();
-    let settings = RenderSettings { width: 65, height: 65, ..Default::default() };
+    let settings = one_frame(RenderSettings { width: 65, height: 65, ..Default::default() });
     let mut r = Renderer::new(&ctx, &dark_floor(), &settings).unwrap();
     let h = {
         r.render(&ctx, None).unwrap();
@@ -1562,12 +1568,14 @@ fn a_suns_irradiance_set_live_scales_its_direct_and_bounce_light() {
     let dimmer = e * Vec3::new(0.3, 0.35, 0.4);
     let mut built = scene.clone();
     built.lights[0] = lpv_scene::Light::Directional { name: "dim".into(), direction: d, irradiance: dimmer };
-    let mut live = Renderer::new(&ctx, &scene, &small()).unwrap();
+    // One frame each: with the temporal jitter the second frame would blend in the first's
+    // brighter light (the history follows a change over its window).
+    let mut live = Renderer::new(&ctx, &scene, &one_frame(small())).unwrap();
     live.render(&ctx, None).unwrap();
     live.set_sun_irradiance(0, dimmer).unwrap();
     live.render(&ctx, None).unwrap();
     let a = live.read_images(&ctx).unwrap();
-    let mut r = Renderer::new(&ctx, &built, &small()).unwrap();
+    let mut r = Renderer::new(&ctx, &built, &one_frame(small())).unwrap();
     r.render(&ctx, None).unwrap();
     let b = r.read_images(&ctx).unwrap();
     let max_ind = b.indirect.iter().map(|p| luminance(*p)).fold(0.0f32, f32::max);

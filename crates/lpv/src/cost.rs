@@ -366,21 +366,37 @@ pub fn propagate(c: &CostInputs) -> PassCost {
 /// volume the face's unorm16 transmittance (and per visit the four straight-through
 /// transmittances of its sideways faces), and writes its own state. Arithmetic per cell and
 /// bin: the bilinear (3 channels x 3 lerps x 2), the SH accumulation (3 x 4 FMA x 2), the
-/// emission (3 dot products and 3 x 2). The resolve reads the sum and writes the textures.
+/// emission (3 dot products and 3 x 2). Each slice's border of one cell carries every bin's
+/// state too (read and written, the bilinear's arithmetic; nothing else). The resolve reads the
+/// sum and writes the textures; with the temporal jitter (`Settings::temporal_window`) it also
+/// reads the history (its eight trilinear taps neighbours, counted once) and writes it, 3 x 4
+/// FMA per tap and 3 x 4 x 2 for the blend, and the sideways transmittances are eight per visit
+/// (two faces on each side along each axis).
 pub fn sweep(c: &CostInputs) -> PassCost {
     let e = &c.elements;
     let s = &c.settings;
     let cells = cells(c);
+    let n = s.grid_resolution as u64;
     let bins = (s.sweep_bins as u64).pow(2);
     let volume = cells * 3;
     let visits = 6 * cells;
+    let border_visits = 6 * n * ((n + 2).pow(2) - n * n);
     let textures = if s.dampening { 4 } else { 3 };
-    let (transmittance, sideways) = if s.geometry_volume { (2, 4 * e.transmittance) } else { (0, 0) };
+    let temporal = s.temporal_window > 0;
+    let faces_per_visit = if temporal { 8 } else { 4 };
+    let (transmittance, sideways) = if s.geometry_volume { (2, faces_per_visit * e.transmittance) } else { (0, 0) };
+    let history = if temporal { volume * e.accumulation_sh } else { 0 };
     let read = visits * (3 * (e.injection_sh + e.accumulation_sh) + sideways)
         + visits * bins * (16 + transmittance)
-        + volume * e.accumulation_sh;
-    let written = visits * 3 * e.accumulation_sh + visits * bins * 16 + cells * textures * e.volume_texel;
-    let flops = visits * bins * (3 * 3 * 2 + 3 * 4 * 2 + 3 * DOT4 + 3 * 2);
+        + border_visits * bins * 16
+        + volume * e.accumulation_sh
+        + history;
+    let written = visits * 3 * e.accumulation_sh
+        + (visits + border_visits) * bins * 16
+        + cells * textures * e.volume_texel
+        + history;
+    let blend = if temporal { cells * (8 * 3 * 4 * 2 + 3 * 4 * 2) } else { 0 };
+    let flops = visits * bins * (3 * 3 * 2 + 3 * 4 * 2 + 3 * DOT4 + 3 * 2) + border_visits * bins * 3 * 3 * 2 + blend;
     PassCost { label: "lpv.propagate", bytes_read: read, bytes_written: written, flops }
 }
 
@@ -429,7 +445,7 @@ mod tests {
 
     #[test]
     fn propagate_grows_linearly_with_iterations() {
-        let propagation = Settings { transport: crate::Transport::Propagation, ..Settings::default() };
+        let propagation = Settings { transport: crate::Transport::Propagation, dampening: true, ..Settings::default() };
         let at = |iterations| propagate(&inputs(Settings { iterations, ..propagation.clone() }));
         let (c8, c16, c24) = (at(8), at(16), at(24));
         assert_eq!(c16.bytes() - c8.bytes(), c24.bytes() - c16.bytes(), "{c8:?} {c16:?} {c24:?}");
@@ -448,9 +464,10 @@ mod tests {
         assert_eq!(sweep(5, 8), sweep(5, 64));
         let (k2, k4) = (sweep(2, 32), sweep(4, 32));
         // Per cell and bin update (six faces of k^2 bins): the state read and written, 16 B each,
-        // and the transmittance (unorm16).
-        let n3 = 32u64.pow(3);
-        assert_eq!(k4.bytes() - k2.bytes(), 6 * n3 * (16 - 4) * (16 + 16 + 2));
+        // and the transmittance (unorm16); per border cell of a slice the state alone.
+        let (n, n3) = (32u64, 32u64.pow(3));
+        let border = 6 * n * ((n + 2).pow(2) - n * n);
+        assert_eq!(k4.bytes() - k2.bytes(), 6 * n3 * (16 - 4) * (16 + 16 + 2) + border * (16 - 4) * (16 + 16));
         assert!(k4.flops > 3 * k2.flops);
     }
 
@@ -481,15 +498,18 @@ mod tests {
         let labels: Vec<&str> = all.iter().map(|c| c.label).collect();
         assert_eq!(labels, crate::Lpv::PASSES);
         // No iterations: only the resolve is left (the sum and four textures with the dampening).
-        let propagation = Settings { transport: crate::Transport::Propagation, ..Settings::default() };
+        let propagation = Settings { transport: crate::Transport::Propagation, dampening: true, ..Settings::default() };
         let none = propagate(&inputs(Settings { iterations: 0, ..propagation }));
         let n3 = 32u64.pow(3);
         assert_eq!(none.bytes_read, 3 * n3 * 16);
         assert_eq!(none.bytes_written, 3 * n3 * 16 + 4 * n3 * 8);
         assert_eq!(none.flops, 0);
-        // No dampening: fewer lookups.
-        let plain = apply(&inputs(Settings { dampening: false, ..Settings::default() }));
-        assert!(plain.flops < find(&all, "lpv.apply").flops);
+        // No dampening (the default): fewer lookups.
+        let plain = apply(&inputs(Settings::default()));
+        assert!(plain.flops < apply(&inputs(Settings { dampening: true, ..Settings::default() })).flops);
+        // No temporal jitter: no history read and written.
+        let single = propagate(&inputs(Settings { temporal_window: 0, ..Settings::default() }));
+        assert!(single.bytes() < find(&all, "lpv.propagate").bytes());
         // Every light counts.
         let two = passes(&CostInputs { rsm_count: 2, ..inputs(Settings::default()) });
         for label in ["lpv.downsample", "lpv.inject"] {

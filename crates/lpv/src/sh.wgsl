@@ -36,7 +36,8 @@ fn clamp_keeping_hue(e: vec3<f32>) -> vec3<f32> {
     if lowest >= 0.0 {
         return e;
     }
-    return vec3<f32>(y) + (y / (y - lowest)) * (e - vec3<f32>(y));
+    // max: the lowest channel lands on zero up to rounding.
+    return max(vec3<f32>(y) + (y / (y - lowest)) * (e - vec3<f32>(y)), vec3<f32>(0.0));
 }
 
 // Clip-space position (wgpu: x right, y up, depth 0..1) of the centre of texel xy of a

@@ -306,7 +306,8 @@ pub fn clamp_keeping_hue(e: DVec3) -> DVec3 {
     if lowest >= 0.0 {
         return e;
     }
-    DVec3::splat(y) + (y / (y - lowest)) * (e - DVec3::splat(y))
+    // max: the lowest channel lands on zero up to rounding.
+    (DVec3::splat(y) + (y / (y - lowest)) * (e - DVec3::splat(y))).max(DVec3::ZERO)
 }
 
 /// Where the volume is read for a surface at `p` with unit normal `n`: `offset_cells` cells in
