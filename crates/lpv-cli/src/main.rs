@@ -219,6 +219,10 @@ pub(crate) struct TechniqueArgs {
     /// Default: the preset's.
     #[arg(long, allow_hyphen_values = true)]
     lookup_offset: Option<f32>,
+    /// Read only the volume's cells in front of each surface's plane (on) or all eight of the
+    /// trilinear lookup (off, the paper's). Default: the preset's.
+    #[arg(long, value_enum)]
+    lookup_in_front: Option<Toggle>,
     /// Geometry volume (fuzzy occlusion from the RSM and G-buffer surfels): on or off.
     /// Default: the preset's.
     #[arg(long, value_enum)]
@@ -354,6 +358,7 @@ impl TechniqueArgs {
             sweep_bins: self.sweep_bins.unwrap_or(base.sweep_bins),
             temporal_window: self.temporal.unwrap_or(base.temporal_window),
             lookup_offset_cells: self.lookup_offset.unwrap_or(base.lookup_offset_cells),
+            lookup_in_front: on(self.lookup_in_front, base.lookup_in_front),
             multiple_bounces: on(self.multiple_bounces, base.multiple_bounces),
             light_shift_cells: self.light_shift.unwrap_or(base.light_shift_cells),
             cascades: self.cascade_counts()?[0],
@@ -447,6 +452,7 @@ fn settings_json(s: &lpv::Settings) -> serde_json::Value {
         "sweep_bins": s.sweep_bins,
         "temporal_window": s.temporal_window,
         "lookup_offset_cells": s.lookup_offset_cells,
+        "lookup_in_front": s.lookup_in_front,
         "multiple_bounces": s.multiple_bounces,
         "normal_shift_cells": s.normal_shift_cells,
         "light_shift_cells": s.light_shift_cells,

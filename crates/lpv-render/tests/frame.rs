@@ -906,15 +906,8 @@ fn small_lights_cached_in_the_volume_match_the_reference_lookup() {
     );
     // The centre pixel sees the floor's origin, facing up.
     let s = &settings.lpv;
-    let want = reference::indirect_radiance_with(
-        &cpu,
-        &grid,
-        DVec3::ZERO,
-        DVec3::Y,
-        DVec3::splat(0.5),
-        s.dampening,
-        s.lookup_offset_cells as f64,
-    );
+    let want =
+        reference::indirect_radiance_with(&cpu, &grid, DVec3::ZERO, DVec3::Y, DVec3::splat(0.5), s.lookup_rule());
     let got = img.indirect[32 * 65 + 32];
     assert!(want.max_element() > 0.0);
     for c in 0..3 {

@@ -58,6 +58,8 @@ impl Apply {
     /// `dampening`: the pipeline applies the directional-derivative dampening, reading the
     /// luminance volume.
     /// `lookup_offset`: cells in front of the surface at which the volume is read.
+    /// `in_front`: read only the cells in front of the surface's plane
+    /// (`reference::sample_in_front`).
     /// `cascaded`: one of several cascades ([`crate::Cascades`]), whose light is weighed and
     /// added to the finer ones'.
     pub fn new(
@@ -66,6 +68,7 @@ impl Apply {
         height: u32,
         dampening: bool,
         lookup_offset: f32,
+        in_front: bool,
         cascaded: bool,
     ) -> Self {
         let module = util::shader(device, "lpv.apply", include_str!("apply.wgsl"));
@@ -95,6 +98,7 @@ impl Apply {
         let constants = [
             ("DAMPENING", dampening as u32 as f64),
             ("LOOKUP_OFFSET", lookup_offset as f64),
+            ("IN_FRONT", in_front as u32 as f64),
             ("CASCADED", cascaded as u32 as f64),
         ];
         let pipeline = util::compute_pipeline_with(device, "lpv.apply", &module, "apply", &layout, &constants);

@@ -7,6 +7,9 @@ override DAMPENING: bool = true;
 // Where the volume is read: this many cells in front of the surface, along its normal
 // (Settings::lookup_offset_cells; reference::lookup_point).
 override LOOKUP_OFFSET: f32 = 0.0;
+// Read only the cells whose centres lie in front of the surface's plane, their trilinear weights
+// renormalised (Settings::lookup_in_front; reference::sample_in_front).
+override IN_FRONT: bool = false;
 // Part of nested cascades (Settings::cascades > 1): weigh this cascade's volumes and add them to
 // the finer cascades' output. Off: one volume, read at full weight (the same pipeline the
 // single volume always had).
@@ -72,8 +75,73 @@ fn lookup(r: vec4<f32>, g: vec4<f32>, b: vec4<f32>, n: vec3<f32>) -> Lookup {
     return Lookup(clamp_keeping_hue(e), max(dot(e, LUMINANCE), 0.0));
 }
 
-fn irradiance_at(p: vec3<f32>, n: vec3<f32>) -> Lookup {
-    let uvw = volume_uvw(p);
+// The trilinear read at q of the cells in front of the plane through s with normal n
+// (reference::sample_in_front): the hardware's weights (texel centres at cell centres, clamped
+// to the edge), those of the cells behind dropped and the rest renormalised: where no weighted
+// cell is behind (walls through the front half of their cells) or none is in front, the plain
+// trilinear sample; otherwise eight loads per volume.
+struct Taps {
+    // 0: one sample at uvw; 1: eight loads.
+    loads: bool,
+    uvw: vec3<f32>,
+    // The lowest corner cell (before the clamp to the edge) and the weights of the cells in
+    // front, corners 0-3 (o.z = 0; o.x, o.y = (0,0), (1,0), (0,1), (1,1)) and 4-7 (o.z = 1),
+    // already divided by their sum.
+    base: vec3<i32>,
+    w0: vec4<f32>,
+    w1: vec4<f32>,
+}
+
+fn taps(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Taps {
+    let res = f32(params.grid.resolution);
+    let g = clamp((q - params.grid.origin) / params.grid.cell_size, vec3<f32>(0.0), vec3<f32>(res));
+    let t = g - vec3<f32>(0.5);
+    let i0 = floor(t);
+    let f = t - i0;
+    var out = Taps(false, g / res, vec3<i32>(i0), vec4<f32>(0.0), vec4<f32>(0.0));
+    // The corners' signed distances to the plane, d0 + o.n.
+    let d0 = dot(i0 + vec3<f32>(0.5) - (s - params.grid.origin) / params.grid.cell_size, n);
+    let d_lo = vec4<f32>(d0) + vec4<f32>(0.0, n.x, n.y, n.x + n.y);
+    let d_hi = d_lo + vec4<f32>(n.z);
+    let wxy = vec4<f32>((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
+    let w_lo = wxy * (1.0 - f.z);
+    let w_hi = wxy * f.z;
+    let b_lo = d_lo <= vec4<f32>(0.0);
+    let b_hi = d_hi <= vec4<f32>(0.0);
+    let kept_lo = select(w_lo, vec4<f32>(0.0), b_lo);
+    let kept_hi = select(w_hi, vec4<f32>(0.0), b_hi);
+    let total = dot(kept_lo + kept_hi, vec4<f32>(1.0));
+    if total <= 0.0 || total >= 1.0 - 1e-6 {
+        return out;
+    }
+    out.loads = true;
+    out.w0 = kept_lo / total;
+    out.w1 = kept_hi / total;
+    return out;
+}
+
+fn tap_load(v: texture_3d<f32>, t: Taps, o: vec3<i32>) -> vec4<f32> {
+    let hi = vec3<i32>(i32(params.grid.resolution) - 1);
+    return textureLoad(v, clamp(t.base + o, vec3<i32>(0), hi), 0);
+}
+
+fn tap_read(v: texture_3d<f32>, t: Taps) -> vec4<f32> {
+    if !t.loads {
+        return textureSampleLevel(v, trilinear, t.uvw, 0.0);
+    }
+    return t.w0.x * tap_load(v, t, vec3<i32>(0, 0, 0)) + t.w0.y * tap_load(v, t, vec3<i32>(1, 0, 0))
+        + t.w0.z * tap_load(v, t, vec3<i32>(0, 1, 0)) + t.w0.w * tap_load(v, t, vec3<i32>(1, 1, 0))
+        + t.w1.x * tap_load(v, t, vec3<i32>(0, 0, 1)) + t.w1.y * tap_load(v, t, vec3<i32>(1, 0, 1))
+        + t.w1.z * tap_load(v, t, vec3<i32>(0, 1, 1)) + t.w1.w * tap_load(v, t, vec3<i32>(1, 1, 1));
+}
+
+// The irradiance read at q for the surface at s with normal n.
+fn irradiance_at(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Lookup {
+    if IN_FRONT {
+        let t = taps(q, s, n);
+        return lookup(tap_read(sh_r, t), tap_read(sh_g, t), tap_read(sh_b, t), n);
+    }
+    let uvw = volume_uvw(q);
     return lookup(
         textureSampleLevel(sh_r, trilinear, uvw, 0.0),
         textureSampleLevel(sh_g, trilinear, uvw, 0.0),
@@ -82,13 +150,16 @@ fn irradiance_at(p: vec3<f32>, n: vec3<f32>) -> Lookup {
     );
 }
 
-// The ring volume's (cascades): the same lookups of ring_r, ring_g, ring_b and ring_l.
 fn ring_luminance_at(p: vec3<f32>, n: vec3<f32>) -> f32 {
     return max(sh_irradiance(textureSampleLevel(ring_l, trilinear, volume_uvw(p), 0.0), -n), 0.0);
 }
 
-fn ring_irradiance_at(p: vec3<f32>, n: vec3<f32>) -> Lookup {
-    let uvw = volume_uvw(p);
+fn ring_irradiance_at(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Lookup {
+    if IN_FRONT {
+        let t = taps(q, s, n);
+        return lookup(tap_read(ring_r, t), tap_read(ring_g, t), tap_read(ring_b, t), n);
+    }
+    let uvw = volume_uvw(q);
     return lookup(
         textureSampleLevel(ring_r, trilinear, uvw, 0.0),
         textureSampleLevel(ring_g, trilinear, uvw, 0.0),
@@ -113,8 +184,8 @@ fn damps(here: Lookup) -> bool {
 
 // The damped irradiance of the main volume and of the ring volume
 // (reference::indirect_radiance_with, before the albedo).
-fn damped(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let here = irradiance_at(p, n);
+fn damped(p: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let here = irradiance_at(p, s, n);
     if !damps(here) {
         return here.e;
     }
@@ -122,8 +193,8 @@ fn damped(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return dampen(here, luminance_at(p + h * n, n), luminance_at(p - h * n, n));
 }
 
-fn ring_damped(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let here = ring_irradiance_at(p, n);
+fn ring_damped(p: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let here = ring_irradiance_at(p, s, n);
     if !damps(here) {
         return here.e;
     }
@@ -167,13 +238,13 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
                 let q = p + LOOKUP_OFFSET * params.grid.cell_size * n;
                 var e = vec3<f32>(0.0);
                 if !CASCADED {
-                    e = damped(q, n);
+                    e = damped(q, p, n);
                 } else {
                     if own > 0.0 {
-                        e += own * damped(q, n);
+                        e += own * damped(q, p, n);
                     }
                     if ring > 0.0 {
-                        e += ring * ring_damped(q, n);
+                        e += ring * ring_damped(q, p, n);
                     }
                 }
                 radiance += textureLoad(albedo, id.xy, 0).rgb * e * INV_PI;

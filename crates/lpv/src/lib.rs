@@ -140,6 +140,14 @@ pub struct Settings {
     /// "Reach": 0 loses a quarter of the bounce light, 1 reads the lit surfaces' own VPLs).
     /// The paper's 0 in [`Preset::Paper`].
     pub lookup_offset_cells: f32,
+    /// Whether `lpv.apply` reads only the cells whose centres lie in front of the surface's plane
+    /// (their trilinear weights renormalised; `reference::sample_in_front`). A surface through
+    /// the back half of a cell is blocked by that cell's far face, so the cell is dark behind
+    /// it and a plain trilinear read half a cell in front blends it half in: how much light a
+    /// surface got depended on where it lay in its cell (a wall's light on the floor beside it
+    /// fell to 0.55x to 0.7x where the floor crossed the middle of its cells, docs/technique.md section 5). On by default; off in
+    /// [`Preset::Paper`] (the paper's plain trilinear lookup).
+    pub lookup_in_front: bool,
     /// How light moves through the volume ([`Transport`]). Default [`Transport::Sweep`]
     /// (docs/results.md, "Reach": the only transport that carries the bounce light across a
     /// room; the paper preset keeps the papers' propagation).
@@ -245,6 +253,7 @@ impl Settings {
             sweep_bins: 4,
             temporal_window: 0,
             lookup_offset_cells: 0.0,
+            lookup_in_front: false,
             cascades: 1,
             cascade_blend_cells: 2.0,
             light_cache_cells: 2.0,
@@ -258,6 +267,7 @@ impl Settings {
                 sweep_bins: 4,
                 temporal_window: 10,
                 lookup_offset_cells: 0.5,
+                lookup_in_front: true,
                 ..paper
             },
         }
@@ -265,6 +275,16 @@ impl Settings {
 }
 
 impl Settings {
+    /// How `lpv.apply` reads the volume, for the CPU reference
+    /// (`reference::indirect_radiance_with`).
+    pub fn lookup_rule(&self) -> reference::LookupRule {
+        reference::LookupRule {
+            offset_cells: self.lookup_offset_cells as f64,
+            in_front: self.lookup_in_front,
+            dampening: self.dampening,
+        }
+    }
+
     /// Checks every setting against its allowed range, without a GPU (what [`Lpv::new`] does
     /// first; the adapter's limits come after, in [`Lpv::check_limits`]). Each error names the
     /// setting and its range.
@@ -759,6 +779,7 @@ impl Lpv {
             height,
             settings.dampening,
             settings.lookup_offset_cells,
+            settings.lookup_in_front,
             settings.cascades > 1,
         );
         // Sides rsm_size >> k down to one VPL: injection_resolution >> k >= 1.

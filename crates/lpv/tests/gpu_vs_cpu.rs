@@ -516,18 +516,38 @@ fn resolved_volume_is_the_same_at_1_cm_and_10_m_cells() {
 
 #[test]
 fn application_matches_cpu() {
-    application_matches_cpu_with(false, 11, 0.0);
-    application_matches_cpu_with(false, 13, 0.5);
+    application_matches_cpu_with(false, 11, 0.0, false);
+    application_matches_cpu_with(false, 13, 0.5, false);
 }
 
 /// The dampening's factor is a ratio of three lookups, each off by up to the hardware's
 /// trilinear weight rounding; where it is below one the tolerance adds 5 % of the radiance.
 #[test]
 fn damped_application_matches_cpu() {
-    application_matches_cpu_with(true, 12, 0.5);
+    application_matches_cpu_with(true, 12, 0.5, false);
 }
 
-fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32) {
+/// The lookup over the cells in front of each surface's plane (`Settings::lookup_in_front`),
+/// with and without the dampening, against `reference::sample_in_front`.
+#[test]
+fn in_front_application_matches_cpu() {
+    application_matches_cpu_with(false, 14, 0.5, true);
+    application_matches_cpu_with(true, 15, 0.5, true);
+}
+
+/// Whether a lookup at `q` for the surface at `p` with normal `n` has a cell centre within
+/// 1e-4 cells of the surface's plane, where f32 and f64 may disagree on which side it lies.
+fn near_tie(grid: &GridPlacement, q: DVec3, p: DVec3, n: DVec3) -> bool {
+    let i0 =
+        (grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(grid.resolution as f64)) - DVec3::splat(0.5)).floor();
+    let gp = grid.grid_from_world(p);
+    (0..8).any(|c| {
+        let o = DVec3::new((c & 1) as f64, ((c >> 1) & 1) as f64, ((c >> 2) & 1) as f64);
+        (i0 + o + DVec3::splat(0.5) - gp).dot(n).abs() < 1e-4
+    })
+}
+
+fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, in_front: bool) {
     let ctx = gpu();
     let mut rng = Rand::seed_from_u64(seed);
     let n = 8;
@@ -561,7 +581,19 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32) 
             let p = eye + dir * rng.random_range(tmin..tmax);
             let c = clip_from_world.as_dmat4() * p.extend(1.0);
             depth[i] = (c.z / c.w) as f32;
-            normal[4 * i..4 * i + 3].copy_from_slice(&random_unit(&mut rng).as_vec3().to_array());
+            // With the lookup in front, half the surfaces axis-aligned: where one whole layer of
+            // cells is behind them, the GPU reads one sample at the other layer.
+            let nrm = if in_front && rng.random_bool(0.5) {
+                let a = DVec3::AXES[rng.random_range(0..3)];
+                if rng.random_bool(0.5) {
+                    a
+                } else {
+                    -a
+                }
+            } else {
+                random_unit(&mut rng)
+            };
+            normal[4 * i..4 * i + 3].copy_from_slice(&nrm.as_vec3().to_array());
             albedo[4 * i..4 * i + 3].copy_from_slice(&[
                 rng.random_range(0.0..1.0),
                 rng.random_range(0.0..1.0),
@@ -579,6 +611,7 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32) 
         injection_resolution: 4,
         dampening,
         lookup_offset_cells: lookup_offset,
+        lookup_in_front: in_front,
         ..Settings::preset(Preset::Paper)
     };
     let lpv = Lpv::new(&ctx.device, &settings, 4, w, h).expect("valid settings");
@@ -596,7 +629,7 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32) 
 
     let vol = read_volume(&ctx, &lpv);
     let got = ctx.read_texture_f32(lpv.indirect_texture()).unwrap();
-    let (mut lit, mut damped) = (0, 0);
+    let (mut lit, mut damped, mut ties) = (0, 0, 0);
     for y in 0..h {
         for x in 0..w {
             let i = (y * w + x) as usize;
@@ -616,8 +649,11 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32) 
             let surface = wp.truncate() / wp.w;
             let p = reference::lookup_point(surface, nrm, grid.cell_size as f64, lookup_offset as f64);
             let alb = DVec3::new(albedo[4 * i] as f64, albedo[4 * i + 1] as f64, albedo[4 * i + 2] as f64);
-            let want =
-                reference::indirect_radiance_with(&vol, &grid, surface, nrm, alb, dampening, lookup_offset as f64);
+            if in_front && near_tie(&grid, p, surface, nrm) {
+                ties += 1;
+                continue;
+            }
+            let want = reference::indirect_radiance_with(&vol, &grid, surface, nrm, alb, settings.lookup_rule());
             let factor = if dampening { reference::dampening_factor(&vol, &grid, p, nrm) } else { 1.0 };
             let mut tol = corner_spread(&vol, &grid, p, nrm, alb) / 16.0 + want.abs() * 1e-4 + DVec3::splat(1e-6);
             if factor < 1.0 {
@@ -631,6 +667,7 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32) 
         }
     }
     assert!(lit > count / 4, "only {lit} lit pixels: the test checks too little");
+    assert!(ties < 4, "{ties} pixels within 1e-4 cells of a tie");
     if dampening {
         assert!(damped > lit / 10, "only {damped} of {lit} pixels damped: the test checks too little");
     }
@@ -1308,6 +1345,7 @@ fn cascaded_application_matches_cpu() {
         iterations: 0,
         injection_resolution: 4,
         lookup_offset_cells: offset,
+        lookup_in_front: true,
         cascades: count,
         cascade_blend_cells: band,
         ..Settings::preset(Preset::Paper)
@@ -1355,15 +1393,24 @@ fn cascaded_application_matches_cpu() {
             let surface = wp.truncate() / wp.w;
             let nrm = DVec3::new(normal[4 * i] as f64, normal[4 * i + 1] as f64, normal[4 * i + 2] as f64).normalize();
             let alb = DVec3::new(albedo[4 * i] as f64, albedo[4 * i + 1] as f64, albedo[4 * i + 2] as f64);
-            let want = rc::cascaded_radiance(&levels, surface, nrm, alb, false, offset as f64, band as f64);
+            let rule = settings.lookup_rule();
+            if (0..count as usize).any(|c| {
+                near_tie(
+                    &grids[c],
+                    reference::lookup_point(surface, nrm, grids[c].cell_size as f64, offset as f64),
+                    surface,
+                    nrm,
+                )
+            }) {
+                continue;
+            }
+            let want = rc::cascaded_radiance(&levels, surface, nrm, alb, rule, band as f64);
             let weights = rc::weights(surface, &grids, band as f64);
             let mut tol = want.abs() * 1e-4 + DVec3::splat(1e-6);
             for (c, level) in levels.iter().enumerate() {
                 let p = reference::lookup_point(surface, nrm, grids[c].cell_size as f64, offset as f64);
                 let r = rc::ring_weight(surface, &grids, c, band as f64);
-                let term = |v: &ShGrid| {
-                    reference::indirect_radiance_with(v, &grids[c], surface, nrm, alb, false, offset as f64).abs()
-                };
+                let term = |v: &ShGrid| reference::indirect_radiance_with(v, &grids[c], surface, nrm, alb, rule).abs();
                 tol += weights[c] * (corner_spread(level.all, &grids[c], p, nrm, alb) / 16.0 + 1e-4 * term(level.all));
                 if let Some(ring) = level.ring {
                     tol += r * (corner_spread(ring, &grids[c], p, nrm, alb) / 16.0 + 1e-4 * term(ring));

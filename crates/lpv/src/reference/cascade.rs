@@ -13,7 +13,7 @@
 //! `c - 1` (for `c > j`) through `D_c` alone. Near an inner cascade's border the regions blend
 //! with weights that sum to one, so no light is counted twice there either.
 
-use super::{indirect_radiance_with, ShGrid, Vpl};
+use super::{indirect_radiance_with, LookupRule, ShGrid, Vpl};
 use crate::grid::GridPlacement;
 use glam::DVec3;
 
@@ -90,15 +90,14 @@ pub fn cascaded_radiance(
     p: DVec3,
     n: DVec3,
     albedo: DVec3,
-    dampening: bool,
-    lookup_offset_cells: f64,
+    rule: LookupRule,
     band_cells: f64,
 ) -> DVec3 {
     let grids: Vec<GridPlacement> = levels.iter().map(|l| l.grid).collect();
     let w = weights(p, &grids, band_cells);
     let mut sum = DVec3::ZERO;
     for (c, level) in levels.iter().enumerate() {
-        let look = |g: &ShGrid| indirect_radiance_with(g, &level.grid, p, n, albedo, dampening, lookup_offset_cells);
+        let look = |g: &ShGrid| indirect_radiance_with(g, &level.grid, p, n, albedo, rule);
         if w[c] > 0.0 {
             sum += w[c] * look(level.all);
         }

@@ -283,6 +283,62 @@ pub fn sample_trilinear_clamped(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [
     out
 }
 
+/// The lookup of a surface at `p` with unit normal `n` at the point `q` in front of it: the
+/// trilinear read of [`sample_trilinear_clamped`] over only the cells whose centres lie in front
+/// of the surface's plane, `(c - p).n > 0`, their weights renormalised (all eight if none is:
+/// a lookup at the surface itself through a cell centre). The cells behind a surface hold what
+/// its blocking stopped and what came from behind it: a surface through the middle of a cell is
+/// blocked by that cell's far face (the geometry volume rounds a surface to the nearest face),
+/// so a plain trilinear read half a cell in front blends the dark cell behind it half in. An
+/// axis-aligned surface lies in front of exactly the cells on its open side, so the test agrees
+/// with the geometry volume's rounding.
+pub fn sample_in_front(g: &ShGrid, grid: &GridPlacement, q: DVec3, p: DVec3, n: DVec3) -> [Sh4; 3] {
+    let gc = grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(g.resolution as f64));
+    let gp = grid.grid_from_world(p);
+    let t = gc - DVec3::splat(0.5);
+    let i0 = t.floor();
+    let f = t - i0;
+    let mut out = [[0.0; 4]; 3];
+    let mut total = 0.0;
+    for corner in 0..8 {
+        let o = IVec3::new(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+        let w = (if o.x == 1 { f.x } else { 1.0 - f.x })
+            * (if o.y == 1 { f.y } else { 1.0 - f.y })
+            * (if o.z == 1 { f.z } else { 1.0 - f.z });
+        if (i0 + o.as_dvec3() + DVec3::splat(0.5) - gp).dot(n) <= 0.0 {
+            continue;
+        }
+        let c = (IVec3::new(i0.x as i32, i0.y as i32, i0.z as i32) + o)
+            .clamp(IVec3::ZERO, IVec3::splat(g.resolution as i32 - 1));
+        let cell = g.get(c).expect("clamped into the volume");
+        for ch in 0..3 {
+            sh::sh_add_scaled(&mut out[ch], &cell[ch], w);
+        }
+        total += w;
+    }
+    if total <= 0.0 {
+        return sample_trilinear_clamped(g, grid, q);
+    }
+    out.map(|c| c.map(|v| v / total))
+}
+
+/// How a surface reads the volume ([`crate::Settings::lookup_offset_cells`],
+/// [`crate::Settings::lookup_in_front`], [`crate::Settings::dampening`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LookupRule {
+    /// Cells in front of the surface, along its normal.
+    pub offset_cells: f64,
+    /// [`sample_in_front`] instead of the plain trilinear read.
+    pub in_front: bool,
+    /// [`dampening_factor`].
+    pub dampening: bool,
+}
+
+impl LookupRule {
+    /// The 2009 paper's: at the surface, plain trilinear, no dampening.
+    pub const PAPER: LookupRule = LookupRule { offset_cells: 0.0, in_front: false, dampening: false };
+}
+
 /// Irradiance (W/m^2 per channel) on a surface with unit normal `n` from a cell's radiance
 /// (its intensity over its cross-section, what the volume stores); light that reaches the
 /// surface travels against `n`. Clamped at zero (two-band SH rings negative) by
@@ -318,7 +374,7 @@ pub fn lookup_point(p: DVec3, n: DVec3, cell_size: f64, offset_cells: f64) -> DV
 
 /// Indirect radiance (W m^-2 sr^-1) leaving a Lambertian surface at `p` with normal `n`.
 pub fn indirect_radiance(g: &ShGrid, grid: &GridPlacement, p: DVec3, n: DVec3, albedo: DVec3) -> DVec3 {
-    indirect_radiance_with(g, grid, p, n, albedo, false, 0.0)
+    indirect_radiance_with(g, grid, p, n, albedo, LookupRule::PAPER)
 }
 
 /// The directional-derivative dampening of the lookup (N.6.3): light that reaches a surface
@@ -345,26 +401,26 @@ pub fn dampening_factor(g: &ShGrid, grid: &GridPlacement, p: DVec3, n: DVec3) ->
     }
 }
 
-/// [`indirect_radiance`], with or without [`dampening_factor`], read at the [`lookup_point`]
-/// `lookup_offset_cells` in front of `p` (clamped to the volume's edge; a surface outside the
-/// volume gets nothing).
+/// [`indirect_radiance`] read by `rule`: at the [`lookup_point`] `rule.offset_cells` in front of
+/// `p` (clamped to the volume's edge; a surface outside the volume gets nothing), over the cells
+/// in front of the surface ([`sample_in_front`]) or all eight, with or without
+/// [`dampening_factor`] (whose two reads stay plain trilinear).
 pub fn indirect_radiance_with(
     g: &ShGrid,
     grid: &GridPlacement,
     p: DVec3,
     n: DVec3,
     albedo: DVec3,
-    dampening: bool,
-    lookup_offset_cells: f64,
+    rule: LookupRule,
 ) -> DVec3 {
     let gc = grid.grid_from_world(p);
     if gc.min_element() < 0.0 || gc.max_element() > g.resolution as f64 {
         return DVec3::ZERO;
     }
-    let p = lookup_point(p, n, grid.cell_size as f64, lookup_offset_cells);
-    let sh = sample_trilinear_clamped(g, grid, p);
+    let q = lookup_point(p, n, grid.cell_size as f64, rule.offset_cells);
+    let sh = if rule.in_front { sample_in_front(g, grid, q, p, n) } else { sample_trilinear_clamped(g, grid, q) };
     let e = irradiance(&sh, n);
-    let factor = if dampening && e.max_element() > 0.0 { dampening_factor(g, grid, p, n) } else { 1.0 };
+    let factor = if rule.dampening && e.max_element() > 0.0 { dampening_factor(g, grid, q, n) } else { 1.0 };
     albedo * e * factor / PI
 }
 
@@ -388,6 +444,150 @@ mod clamp_tests {
             assert!(a.cross(b).length() < 1e-12 && a.dot(b) > 0.0, "{e} -> {c}");
             // The per-channel clamp would have added light (its luminance is higher).
             assert!(e.max(DVec3::ZERO).dot(LUMINANCE) > y);
+        }
+    }
+}
+
+#[cfg(test)]
+mod in_front_tests {
+    use super::*;
+    use glam::Vec3;
+    use rand::{Rng, SeedableRng};
+
+    /// A volume whose cell `(x, y, z)` holds the band-0 value `z` (green channel: `100 + x`).
+    fn ramp(n: u32) -> ShGrid {
+        let mut g = ShGrid::zeros(n);
+        for z in 0..n {
+            for y in 0..n {
+                for x in 0..n {
+                    let i = x as usize + n as usize * (y as usize + n as usize * z as usize);
+                    g.cells[i][0][0] = z as f64;
+                    g.cells[i][1][0] = 100.0 + x as f64;
+                }
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn a_floor_through_the_back_half_of_a_cell_reads_only_the_cells_above_it() {
+        // Cell size 1: a floor at z = 3.5 + d (d in [0, 0.5)) is blocked by the face z = 4 (the
+        // geometry volume rounds it there), so the cells z <= 3 are behind it; half a cell above
+        // it the plain read blends cell 3 in by 1/2 - d, the lookup in front reads cell 4 alone.
+        let grid = GridPlacement { origin: Vec3::ZERO, cell_size: 1.0, resolution: 8 };
+        let g = ramp(8);
+        for d in [0.0, 0.1, 0.3, 0.49] {
+            let p = DVec3::new(2.7, 5.2, 3.5 + d);
+            let q = lookup_point(p, DVec3::Z, 1.0, 0.5);
+            let plain = sample_trilinear_clamped(&g, &grid, q)[0][0];
+            let front = sample_in_front(&g, &grid, q, p, DVec3::Z)[0][0];
+            assert!((plain - (3.5 + d)).abs() < 1e-12 && (front - 4.0).abs() < 1e-12, "d {d}: {plain} {front}");
+            // Along the floor nothing is dropped: x still interpolates.
+            let green = sample_in_front(&g, &grid, q, p, DVec3::Z)[1][0];
+            assert!((green - (100.0 + 2.2)).abs() < 1e-12, "{green}");
+        }
+        // A floor in the front half: every cell of the read is above it, as the plain read.
+        let p = DVec3::new(2.7, 5.2, 4.2);
+        let q = lookup_point(p, DVec3::Z, 1.0, 0.5);
+        assert_eq!(sample_in_front(&g, &grid, q, p, DVec3::Z), sample_trilinear_clamped(&g, &grid, q));
+    }
+
+    /// The irradiance over `pi L` that the swept volume gives a floor at `x` = 2, 3 and 4 m from
+    /// a wall of radiance `L` (6 m high; 16 cells of 1 m, k = 4, the fuzzy occlusion of both),
+    /// with the floor and the wall at the fraction `d` of a cell, read plainly or in front.
+    fn wall_light_on_the_floor(d: f64, in_front: bool) -> [f64; 3] {
+        use super::geometry::{face_transmittance, inject_geometry, OcclusionModel, Surfel};
+        use super::sweep::{bin_transmittance, sweep, SweepOcclusion};
+        let grid = GridPlacement { origin: Vec3::ZERO, cell_size: 1.0, resolution: 16 };
+        let (x0, z0) = (2.0 + d, 2.0 + d);
+        let shift = InjectionShift { normal_cells: 0.5, light_cells: 0.0, light: glam::DVec4::Z };
+        let (mut surfels, mut vpls) = (Vec::new(), Vec::new());
+        for i in 0..56 {
+            for j in 0..56 {
+                let (a, b) = ((i as f64 + 0.5) / 4.0, (j as f64 + 0.5) / 4.0);
+                let floor = DVec3::new(x0 + a * (15.0 - x0) / 14.0, 1.0 + b, z0);
+                surfels.push(Surfel { position: floor, normal: DVec3::Z, area: 0.0625, albedo: None });
+                if b < 6.0 {
+                    let wall = DVec3::new(x0, 1.0 + a, z0 + b);
+                    surfels.push(Surfel { position: wall, normal: DVec3::X, area: 0.0625, albedo: None });
+                    vpls.push(vpl_from_surfel(wall, DVec3::X, DVec3::splat(PI * 0.0625), &grid, &shift));
+                }
+            }
+        }
+        let gv = inject_geometry(&[surfels], &grid, OcclusionModel::AbsCosine);
+        let (faces, bins) = (face_transmittance(&gv, 16), bin_transmittance(&gv, 16, 4));
+        let volume = sweep(&inject(&vpls, &grid), 4, Some(SweepOcclusion { bins: &bins, faces: &faces }));
+        [2.0, 3.0, 4.0].map(|x| {
+            let p = DVec3::new(x0 + x, 8.0, z0);
+            let q = lookup_point(p, DVec3::Z, 1.0, 0.5);
+            let l = if in_front {
+                sample_in_front(&volume, &grid, q, p, DVec3::Z)
+            } else {
+                sample_trilinear(&volume, &grid, q)
+            };
+            sh::sh_irradiance(&l[1], -DVec3::Z) / PI
+        })
+    }
+
+    #[test]
+    fn a_wall_s_light_on_the_floor_does_not_depend_on_where_the_floor_lies_in_its_cell() {
+        // The floor through the back half of its cell (d >= 1/2) is blocked by the cell's top
+        // face: the plain read half a cell above it blends that dark cell in. Measured with the
+        // fixed bins: 1.765 plain, 1.240 in front (the rest is the bins' ray effect; over a
+        // jitter period, `cargo run --example nearfield`, in front is within 1.20 at 2 m, 1.12 at 3 m).
+        let spread = |in_front: bool| {
+            let rows: Vec<[f64; 3]> =
+                [0.0, 0.25, 0.5, 0.75].iter().map(|&d| wall_light_on_the_floor(d, in_front)).collect();
+            (0..3)
+                .map(|i| {
+                    let v: Vec<f64> = rows.iter().map(|r| r[i]).collect();
+                    v.iter().cloned().fold(f64::MIN, f64::max) / v.iter().cloned().fold(f64::MAX, f64::min)
+                })
+                .fold(0.0, f64::max)
+        };
+        let (plain, front) = (spread(false), spread(true));
+        println!("largest max/min over the floor's place in its cell: plain {plain:.3}, in front {front:.3}");
+        assert!(plain > 1.6, "plain {plain}");
+        assert!(front < 1.3, "in front {front}");
+    }
+
+    #[test]
+    fn the_lookup_in_front_is_a_weighted_mean_of_the_cells_in_front() {
+        // Any surface and normal: a constant volume reads the constant, and the result lies
+        // between the smallest and the largest of the cells in front.
+        let grid = GridPlacement { origin: Vec3::new(-1.0, 0.5, 2.0), cell_size: 0.25, resolution: 8 };
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let mut g = ShGrid::zeros(8);
+        for c in &mut g.cells {
+            c[0][0] = rng.random_range(-1.0..1.0);
+        }
+        let mut constant = ShGrid::zeros(8);
+        for c in &mut constant.cells {
+            c[2][1] = 0.75;
+        }
+        for _ in 0..2000 {
+            let p = grid.origin.as_dvec3() + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0;
+            let n = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+                .normalize();
+            let q = lookup_point(p, n, 0.25, 0.5);
+            assert!((sample_in_front(&constant, &grid, q, p, n)[2][1] - 0.75).abs() < 1e-12);
+            let gq = grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(8.0)) - DVec3::splat(0.5);
+            let i0 = gq.floor();
+            let gp = grid.grid_from_world(p);
+            let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+            for c in 0..8 {
+                let o = DVec3::new((c & 1) as f64, ((c >> 1) & 1) as f64, ((c >> 2) & 1) as f64);
+                let cell = (i0 + o).clamp(DVec3::ZERO, DVec3::splat(7.0));
+                if (i0 + o + DVec3::splat(0.5) - gp).dot(n) > 0.0 {
+                    let v = g.get(IVec3::new(cell.x as i32, cell.y as i32, cell.z as i32)).unwrap()[0][0];
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            }
+            // Half a cell in front, some cell of the read is always in front.
+            assert!(lo <= hi, "no cell in front at {p} {n}");
+            let v = sample_in_front(&g, &grid, q, p, n)[0][0];
+            assert!(v >= lo - 1e-12 && v <= hi + 1e-12, "{v} outside [{lo}, {hi}]");
         }
     }
 }
