@@ -55,9 +55,10 @@ fn volume_uvw(p: vec3<f32>) -> vec3<f32> {
     return (p - params.grid.origin) / (params.grid.cell_size * f32(params.grid.resolution));
 }
 
-// Luminance of the irradiance at p on a surface with normal n, from the luminance volume.
-fn luminance_at(p: vec3<f32>, n: vec3<f32>) -> f32 {
-    return max(sh_irradiance(textureSampleLevel(sh_l, trilinear, volume_uvw(p), 0.0), -n), 0.0);
+// Luminance of the irradiance at p on a surface with normal n, from a luminance volume (sh_l or
+// ring_l).
+fn luminance_at(l: texture_3d<f32>, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    return max(sh_irradiance(textureSampleLevel(l, trilinear, volume_uvw(p), 0.0), -n), 0.0);
 }
 
 // Irradiance on a surface with normal n at p, from the clamped trilinear lookup of the cells'
@@ -81,7 +82,7 @@ fn lookup(r: vec4<f32>, g: vec4<f32>, b: vec4<f32>, n: vec3<f32>) -> Lookup {
 // cell is behind (walls through the front half of their cells) or none is in front, the plain
 // trilinear sample; otherwise eight loads per volume.
 struct Taps {
-    // 0: one sample at uvw; 1: eight loads.
+    // Eight loads with the weights below; otherwise one sample at uvw.
     loads: bool,
     uvw: vec3<f32>,
     // The lowest corner cell (before the clamp to the edge) and the weights of the cells in
@@ -135,35 +136,25 @@ fn tap_read(v: texture_3d<f32>, t: Taps) -> vec4<f32> {
         + t.w1.z * tap_load(v, t, vec3<i32>(0, 1, 1)) + t.w1.w * tap_load(v, t, vec3<i32>(1, 1, 1));
 }
 
-// The irradiance read at q for the surface at s with normal n.
-fn irradiance_at(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Lookup {
+// The irradiance read at q for the surface at s with normal n from R, G and B volumes (sh_r,
+// sh_g, sh_b or the ring volume's).
+fn irradiance_at(
+    r: texture_3d<f32>,
+    g: texture_3d<f32>,
+    b: texture_3d<f32>,
+    q: vec3<f32>,
+    s: vec3<f32>,
+    n: vec3<f32>,
+) -> Lookup {
     if IN_FRONT {
         let t = taps(q, s, n);
-        return lookup(tap_read(sh_r, t), tap_read(sh_g, t), tap_read(sh_b, t), n);
+        return lookup(tap_read(r, t), tap_read(g, t), tap_read(b, t), n);
     }
     let uvw = volume_uvw(q);
     return lookup(
-        textureSampleLevel(sh_r, trilinear, uvw, 0.0),
-        textureSampleLevel(sh_g, trilinear, uvw, 0.0),
-        textureSampleLevel(sh_b, trilinear, uvw, 0.0),
-        n,
-    );
-}
-
-fn ring_luminance_at(p: vec3<f32>, n: vec3<f32>) -> f32 {
-    return max(sh_irradiance(textureSampleLevel(ring_l, trilinear, volume_uvw(p), 0.0), -n), 0.0);
-}
-
-fn ring_irradiance_at(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Lookup {
-    if IN_FRONT {
-        let t = taps(q, s, n);
-        return lookup(tap_read(ring_r, t), tap_read(ring_g, t), tap_read(ring_b, t), n);
-    }
-    let uvw = volume_uvw(q);
-    return lookup(
-        textureSampleLevel(ring_r, trilinear, uvw, 0.0),
-        textureSampleLevel(ring_g, trilinear, uvw, 0.0),
-        textureSampleLevel(ring_b, trilinear, uvw, 0.0),
+        textureSampleLevel(r, trilinear, uvw, 0.0),
+        textureSampleLevel(g, trilinear, uvw, 0.0),
+        textureSampleLevel(b, trilinear, uvw, 0.0),
         n,
     );
 }
@@ -182,24 +173,23 @@ fn damps(here: Lookup) -> bool {
     return DAMPENING && here.lum > 0.0 && any(here.e > vec3<f32>(0.0));
 }
 
-// The damped irradiance of the main volume and of the ring volume
-// (reference::indirect_radiance_with, before the albedo).
-fn damped(p: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let here = irradiance_at(p, s, n);
+// The damped irradiance of a volume's R, G, B and luminance textures (the main volume's or the
+// ring volume's; reference::indirect_radiance_with, before the albedo).
+fn damped(
+    r: texture_3d<f32>,
+    g: texture_3d<f32>,
+    b: texture_3d<f32>,
+    l: texture_3d<f32>,
+    p: vec3<f32>,
+    s: vec3<f32>,
+    n: vec3<f32>,
+) -> vec3<f32> {
+    let here = irradiance_at(r, g, b, p, s, n);
     if !damps(here) {
         return here.e;
     }
     let h = 0.5 * params.grid.cell_size;
-    return dampen(here, luminance_at(p + h * n, n), luminance_at(p - h * n, n));
-}
-
-fn ring_damped(p: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let here = ring_irradiance_at(p, s, n);
-    if !damps(here) {
-        return here.e;
-    }
-    let h = 0.5 * params.grid.cell_size;
-    return dampen(here, ring_luminance_at(p + h * n, n), ring_luminance_at(p - h * n, n));
+    return dampen(here, luminance_at(l, p + h * n, n), luminance_at(l, p - h * n, n));
 }
 
 @compute @workgroup_size(8, 8, 1)
@@ -238,13 +228,13 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
                 let q = p + LOOKUP_OFFSET * params.grid.cell_size * n;
                 var e = vec3<f32>(0.0);
                 if !CASCADED {
-                    e = damped(q, p, n);
+                    e = damped(sh_r, sh_g, sh_b, sh_l, q, p, n);
                 } else {
                     if own > 0.0 {
-                        e += own * damped(q, p, n);
+                        e += own * damped(sh_r, sh_g, sh_b, sh_l, q, p, n);
                     }
                     if ring > 0.0 {
-                        e += ring * ring_damped(q, p, n);
+                        e += ring * damped(ring_r, ring_g, ring_b, ring_l, q, p, n);
                     }
                 }
                 radiance += textureLoad(albedo, id.xy, 0).rgb * e * INV_PI;

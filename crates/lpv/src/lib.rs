@@ -145,8 +145,8 @@ pub struct Settings {
     /// the back half of a cell is blocked by that cell's far face, so the cell is dark behind
     /// it and a plain trilinear read half a cell in front blends it half in: how much light a
     /// surface got depended on where it lay in its cell (a wall's light on the floor beside it
-    /// fell to 0.55x to 0.7x where the floor crossed the middle of its cells, docs/technique.md section 5). On by default; off in
-    /// [`Preset::Paper`] (the paper's plain trilinear lookup).
+    /// fell to 0.55x to 0.7x where the floor crossed the middle of its cells, docs/technique.md
+    /// section 5). On by default; off in [`Preset::Paper`] (the paper's plain trilinear lookup).
     pub lookup_in_front: bool,
     /// How light moves through the volume ([`Transport`]). Default [`Transport::Sweep`]
     /// (docs/results.md, "Reach": the only transport that carries the bounce light across a
