@@ -823,6 +823,9 @@ fn render(args: &RenderArgs) -> Result<()> {
     let (scene, camera) = args.view.load()?;
     let stage = progress::Stage::start("building the renderer (pipelines, scene upload)");
     let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
+    for w in renderer.warnings() {
+        eprintln!("warning: {w}");
+    }
     if let Some(cam) = &camera {
         renderer.set_camera(cam)?;
     }

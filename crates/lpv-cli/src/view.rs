@@ -440,8 +440,11 @@ impl App {
                     (self.live.sun_azimuth, self.live.sun_elevation) = azimuth_elevation(d.normalize());
                 }
                 self.built = Some(r.settings().clone());
+                self.status = Some(match r.warnings() {
+                    [] => format!("opened {}", path.display()),
+                    w => format!("opened {}: {}", path.display(), w.join("; ")),
+                });
                 self.renderer = Some(r);
-                self.status = Some(format!("opened {}", path.display()));
                 if let Some(g) = &self.gfx {
                     g.window.set_title(&format!("lpv view {}", self.scene_name));
                 }

@@ -356,15 +356,21 @@ fn sponza_in_one_frame_writes_its_files_with_progress_on_a_terminal() {
     std::fs::remove_dir_all(&out).ok();
 }
 
+/// cornell_sun's folder, and a temporary folder `name` holding its buffer, with its glTF document
+/// to change and write there.
+fn cornell_sun_copy(name: &str) -> (PathBuf, PathBuf, serde_json::Value) {
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/scenes/cornell_sun");
+    let dir = temp_dir(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(src.join("scene.bin"), dir.join("scene.bin")).unwrap();
+    let doc = serde_json::from_str(&std::fs::read_to_string(src.join("scene.gltf")).unwrap()).unwrap();
+    (src, dir, doc)
+}
+
 /// cornell_sun with a second camera placed before the file's own: `--camera N` is the file's
 /// `cameras[N]`, whatever order the nodes come in.
 fn two_camera_gltf() -> PathBuf {
-    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/scenes/cornell_sun");
-    let dir = temp_dir("two-cameras");
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(src.join("scene.bin"), dir.join("scene.bin")).unwrap();
-    let mut doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(src.join("scene.gltf")).unwrap()).unwrap();
+    let (_, dir, mut doc) = cornell_sun_copy("two-cameras");
     let second =
         serde_json::json!({"name": "side", "type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.01}});
     doc["cameras"].as_array_mut().unwrap().push(second);
@@ -826,4 +832,54 @@ fn soak_runs_clean_and_reports() {
         let err = String::from_utf8_lossy(&r.stderr);
         assert!(!r.status.success() && err.trim_end().lines().count() == 1 && err.contains(bad.1), "{bad:?}: {err}");
     }
+}
+
+/// cornell_sun with 300 spot lights (a 20 x 15 grid under the ceiling, pointing down): the 24 of
+/// most flux get RSMs, the other 276 are deferred lights, with a one-line warning; before, the
+/// scene was refused.
+#[test]
+fn a_scene_with_300_spot_lights_renders_past_the_rsm_budget() {
+    let (src, dir, mut doc) = cornell_sun_copy("300-spots");
+    let mut added = Vec::new();
+    for i in 0..300 {
+        let (x, z) = ((i % 20) as f64 * 0.045 - 0.43, (i / 20) as f64 * 0.06 - 0.42);
+        // A little brighter to the left: the flux decides which 24 get RSMs.
+        let intensity = 0.2 + 0.01 * (i % 20) as f64;
+        let lights = doc["extensions"]["KHR_lights_punctual"]["lights"].as_array_mut().unwrap();
+        lights.push(serde_json::json!({"name": format!("lamp{i}"), "type": "spot", "intensity": intensity,
+            "range": 1.2, "spot": {"innerConeAngle": 0.3, "outerConeAngle": 0.6}}));
+        let light = lights.len() - 1;
+        let nodes = doc["nodes"].as_array_mut().unwrap();
+        // -90 degrees about x: the spot's -z axis to -y.
+        nodes.push(serde_json::json!({"name": format!("lamp{i}"), "translation": [x, 0.95, z],
+            "rotation": [-std::f64::consts::FRAC_1_SQRT_2, 0.0, 0.0, std::f64::consts::FRAC_1_SQRT_2],
+            "extensions": {"KHR_lights_punctual": {"light": light}}}));
+        added.push(nodes.len() - 1);
+    }
+    doc["scenes"][0]["nodes"].as_array_mut().unwrap().extend(added.into_iter().map(|n| serde_json::json!(n)));
+    let file = dir.join("spots.gltf");
+    std::fs::write(&file, serde_json::to_string(&doc).unwrap()).unwrap();
+    let direct_mean = |scene: &Path, name: &str| {
+        let out = dir.join(name);
+        let r = lpv()
+            .args(["render", scene.to_str().unwrap(), "--frames", "1", "--width", "64", "--height", "64", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr).to_string();
+        assert!(r.status.success(), "{err}");
+        let (_, _, px) = read_exr(&out.join("direct.exr"));
+        (px.iter().map(|p| p[0] as f64).sum::<f64>() / px.len() as f64, err)
+    };
+    let (plain, plain_err) = direct_mean(&src.join("scene.gltf"), "plain");
+    assert!(!plain_err.contains("past the budget"), "{plain_err}");
+    let (lit, err) = direct_mean(&file, "spots");
+    let warning: Vec<&str> = err.lines().filter(|l| l.contains("past the budget")).collect();
+    assert_eq!(warning.len(), 1, "{err}");
+    assert!(
+        warning[0].starts_with("warning: 276 of the scene's 300 spot and point lights are past the budget of 24 RSMs"),
+        "{err}"
+    );
+    assert!(lit > plain * 1.2, "the spots add too little direct light: {lit} against {plain} without them");
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -73,7 +73,8 @@ impl GpuPunctual {
             }),
             Light::Spot { position, direction, intensity, inner_cone, outer_cone, range, .. } => Some(Self {
                 position: position.extend(1.0).to_array(),
-                direction: direction.extend(0.0).to_array(),
+                // The falloff needs a unit axis (the RSM normalises its own: PunctualView::of).
+                direction: direction.normalize_or_zero().extend(0.0).to_array(),
                 intensity: intensity.extend(0.0).to_array(),
                 cone: [outer_cone.cos(), inner_cone.cos(), 1.0 / range, 0.0],
                 shadow: [0.0; 4],

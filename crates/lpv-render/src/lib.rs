@@ -275,8 +275,6 @@ pub enum RenderError {
     MapSize { what: &'static str, size: u32, max: u32 },
     #[error("{count} directional lights; at most {max} are supported")]
     TooManySuns { count: usize, max: usize },
-    #[error("{count} RSMs of spot and point lights (one per spot, six per point light); at most {max}")]
-    TooManyPunctualRsms { count: usize, max: usize },
     #[error("SSAO radius {0} cells is out of range (more than 0, at most 8)")]
     SsaoRadius(f32),
     #[error("SSAO with {directions} directions of {steps} steps is out of range (1 to 64 directions, 1 to 16 steps)")]
@@ -457,6 +455,8 @@ pub struct Renderer {
     /// The small point lights ([`Renderer::set_small_lights`]) and the rule's split of them,
     /// made again when the list, the rule or the finest cell size changes.
     small_lights: Vec<CachedLight>,
+    /// What [`Renderer::warnings`] gives.
+    warnings: Vec<String>,
     /// (finest cell size, rule) of the last split; `None`: split again.
     small_split: Option<(f32, f32)>,
     light_cache_cells: f32,
@@ -507,6 +507,46 @@ fn outer_cell_size(settings: &RenderSettings, (lo, hi): (Vec3, Vec3)) -> f32 {
     fitted.cell_size.min(settings.max_cell_size * (1u32 << (settings.lpv.cascades - 1)) as f32)
 }
 
+/// The spot and point lights that get shadow maps and RSMs, in the scene's order, and those past
+/// the budget of `max_views` RSMs (one per spot, six per point light): the lights are taken by
+/// their flux (W, Rec. 709 luminance, the range window left out), the largest first, each while
+/// its views fit what is left (a point light that does not fit leaves room for a spot after
+/// it). Ties keep the scene's order.
+fn shadowed_lights<'a>(lights: &[&'a Light], max_views: usize) -> (Vec<&'a Light>, Vec<&'a Light>) {
+    let views: Vec<Vec<PunctualView>> = lights.iter().map(|l| PunctualView::of(l)).collect();
+    let mut order: Vec<usize> = (0..lights.len()).collect();
+    let flux = |i: usize| views[i].iter().map(|v| v.flux).sum::<f32>();
+    order.sort_by(|&a, &b| flux(b).total_cmp(&flux(a)));
+    let mut keep = vec![false; lights.len()];
+    let mut left = max_views;
+    for i in order {
+        if views[i].len() <= left {
+            left -= views[i].len();
+            keep[i] = true;
+        }
+    }
+    let (mut shadowed, mut rest) = (Vec::new(), Vec::new());
+    for (light, keep) in lights.iter().zip(keep) {
+        if keep {
+            shadowed.push(*light)
+        } else {
+            rest.push(*light)
+        }
+    }
+    (shadowed, rest)
+}
+
+/// A spot or point light as a small light (no shadow map, no RSM): `None` for a sun.
+fn small_light(light: &Light) -> Option<CachedLight> {
+    match light {
+        Light::Directional { .. } => None,
+        Light::Point { position, intensity, range, .. } => Some(CachedLight::new(*position, *intensity, *range)),
+        Light::Spot { position, direction, intensity, inner_cone, outer_cone, range, .. } => {
+            Some(CachedLight::spot(*position, *direction, *intensity, inner_cone.min(*outer_cone), *outer_cone, *range))
+        }
+    }
+}
+
 /// What `lpv` reads of an RSM pass.
 fn rsm_inputs_of(r: &mesh::SurfacePass) -> RsmInputs<'_> {
     RsmInputs { depth: &r.depth.1, normal: &r.normal.1, flux: &r.color.1 }
@@ -520,7 +560,8 @@ fn redraw(drawn: &Option<mesh::ViewUniforms>, view: &mesh::ViewUniforms) -> bool
 impl Renderer {
     /// Directional lights with a shadow map and an RSM each.
     pub const MAX_SUNS: usize = 8;
-    /// RSMs of spot and point lights (one per spot, six per point light).
+    /// RSMs of spot and point lights (one per spot, six per point light). The lights of most
+    /// flux get them; the others are drawn as deferred lights ([`Renderer::warnings`] says so).
     pub const MAX_PUNCTUAL_RSMS: usize = 24;
 
     /// Timing labels of the renderer's own passes. `render.shadow` and `render.rsm` (one span
@@ -563,26 +604,32 @@ impl Renderer {
         }
         // Point lights whose range is small next to the finest cell are small lights (cached in
         // the volume or deferred, unshadowed, no RSM); the other spot and point lights get
-        // shadow maps and RSMs.
+        // shadow maps and RSMs, the most important first while the RSM budget lasts
+        // ([`shadowed_lights`]); the rest are small lights too.
         let small_cell = finest_cell_size(settings, bounds);
         let rule = settings.lpv.light_cache_cells;
         let is_small = |l: &Light| matches!(l, Light::Point { range, .. } if *range <= rule * small_cell && rule > 0.0);
+        let candidates: Vec<&Light> =
+            scene.lights.iter().filter(|l| l.as_directional().is_none() && !is_small(l)).collect();
+        let (shadowed, unshadowed) = shadowed_lights(&candidates, Self::MAX_PUNCTUAL_RSMS);
+        let mut warnings = Vec::new();
+        if !unshadowed.is_empty() {
+            warnings.push(format!(
+                "{} of the scene's {} spot and point lights are past the budget of {} RSMs (one per spot, six per point light): the {} of least flux are lit as deferred lights, without shadows or bounce light",
+                unshadowed.len(),
+                candidates.len(),
+                Self::MAX_PUNCTUAL_RSMS,
+                unshadowed.len()
+            ));
+        }
         let small_lights: Vec<CachedLight> = scene
             .lights
             .iter()
             .filter(|l| is_small(l))
-            .filter_map(|l| match l {
-                Light::Point { position, intensity, range, .. } => {
-                    Some(CachedLight::new(*position, *intensity, *range))
-                }
-                _ => None,
-            })
+            .chain(unshadowed.iter().copied())
+            .filter_map(small_light)
             .collect();
-        let shadowed: Vec<&Light> = scene.lights.iter().filter(|l| !is_small(l)).collect();
         let punctual_views: Vec<PunctualView> = shadowed.iter().flat_map(|l| PunctualView::of(l)).collect();
-        if punctual_views.len() > Self::MAX_PUNCTUAL_RSMS {
-            return Err(RenderError::TooManyPunctualRsms { count: punctual_views.len(), max: Self::MAX_PUNCTUAL_RSMS });
-        }
         // Each spot and point light's shadow layers follow the suns' in the one array, in the
         // order of `punctual_views`; their views are fixed (the lights do not move).
         let scene_corners = views::corners(bounds.0, bounds.1);
@@ -748,6 +795,7 @@ impl Renderer {
             direct,
             rsm_sides: rsm_sides.clone(),
             small_lights,
+            warnings,
             small_split: None,
             light_cache_cells: rule,
             deferred_lights,
@@ -786,11 +834,13 @@ impl Renderer {
         self.lpv.reset_history();
     }
 
-    /// Many small point lights (lamps, particles, sparks), replacing the last list: each is
-    /// cached in the volume (`lpv.lights`, N.5.6.1) while its range is at most
+    /// Many small lights (lamps, particles, sparks), replacing the last list: each point light
+    /// is cached in the volume (`lpv.lights`, N.5.6.1) while its range is at most
     /// [`Renderer::light_cache_cells`] cells of the finest cascade, and drawn as a deferred light
-    /// (`render.lights`) otherwise. Neither casts a shadow or bounces. The scene's own point
-    /// lights that the rule caches when the renderer is made are in this list too.
+    /// (`render.lights`) otherwise; spot lights and lights without a range always are. Neither
+    /// way casts a shadow or bounces. The list starts with the scene's own point lights that the
+    /// rule caches when the renderer is made and its spot and point lights past the RSM budget
+    /// ([`Renderer::MAX_PUNCTUAL_RSMS`]); a new list replaces them too.
     pub fn set_small_lights(&mut self, lights: &[CachedLight]) -> Result<(), RenderError> {
         if let Some(index) = lights.iter().position(|l| !l.is_valid()) {
             return Err(RenderError::Lpv(LpvError::CachedLight { index }));
@@ -806,9 +856,15 @@ impl Renderer {
         &self.rsm_sides
     }
 
-    /// The small point lights ([`Renderer::set_small_lights`]).
+    /// The small lights ([`Renderer::set_small_lights`]).
     pub fn small_lights(&self) -> &[CachedLight] {
         &self.small_lights
+    }
+
+    /// What the renderer made of the scene differently from what it asks for, one line each
+    /// (spot and point lights past the RSM budget drawn without shadows): for a caller to show.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The radius-to-cell rule the small lights are split by (`lpv::Settings::light_cache_cells`
@@ -841,8 +897,10 @@ impl Renderer {
             return Ok(());
         }
         let limit = self.light_cache_cells * h;
-        let (cached, deferred): (Vec<CachedLight>, Vec<CachedLight>) =
-            self.small_lights.iter().partition(|l| self.light_cache_cells > 0.0 && l.range <= limit);
+        let (cached, deferred): (Vec<CachedLight>, Vec<CachedLight>) = self
+            .small_lights
+            .iter()
+            .partition(|l| self.light_cache_cells > 0.0 && l.range <= limit && l.is_cacheable());
         self.lpv.set_cached_lights(&ctx.device, &ctx.queue, &cached)?;
         let g = &self.gbuffer;
         let views = small_lights::GBufferViews { depth: &g.depth.1, normal: &g.normal.1, albedo: &g.color.1 };
@@ -1681,4 +1739,64 @@ pub fn auto_exposure_of(rgb: &[[f32; 3]]) -> f32 {
         return 1.0;
     }
     (0.18 / (sum / n as f64).exp()) as f32
+}
+
+#[cfg(test)]
+mod budget_tests {
+    use super::*;
+
+    fn spot(name: &str, intensity: f32) -> Light {
+        Light::Spot {
+            name: name.into(),
+            position: Vec3::ZERO,
+            direction: Vec3::NEG_Y,
+            intensity: Vec3::splat(intensity),
+            inner_cone: 0.3,
+            outer_cone: 0.6,
+            range: f32::INFINITY,
+        }
+    }
+
+    fn point(name: &str, intensity: f32) -> Light {
+        Light::Point { name: name.into(), position: Vec3::ZERO, intensity: Vec3::splat(intensity), range: 5.0 }
+    }
+
+    fn names(lights: &[&Light]) -> Vec<String> {
+        lights.iter().map(|l| l.name().to_string()).collect()
+    }
+
+    /// The lights of most flux take the views, in the scene's order; a point light (six views)
+    /// that does not fit leaves them to the spots after it.
+    #[test]
+    fn the_budget_goes_to_the_lights_of_most_flux() {
+        let lights = [spot("a", 1.0), point("p", 2.0), spot("b", 30.0), spot("c", 0.5), point("q", 0.1)];
+        let refs: Vec<&Light> = lights.iter().collect();
+        // Flux (W): p 4 pi 2 = 25.1; a spot 2 pi ((1 - cos 0.3) + (cos 0.3 - cos 0.6) / 3) = 0.553
+        // of its intensity: b 16.6; then q 1.26, a 0.55, c 0.28.
+        let (kept, rest) = shadowed_lights(&refs, 8);
+        assert_eq!(names(&kept), ["a", "p", "b"]);
+        assert_eq!(names(&rest), ["c", "q"]);
+        let (kept, rest) = shadowed_lights(&refs, 4);
+        assert_eq!(names(&kept), ["a", "b", "c"], "p's six views do not fit: the spots get them");
+        assert_eq!(names(&rest), ["p", "q"]);
+        let (kept, rest) = shadowed_lights(&refs, 24);
+        assert_eq!((kept.len(), rest.len()), (5, 0));
+        // Equal flux keeps the scene's order.
+        let same = [spot("x", 1.0), spot("y", 1.0), spot("z", 1.0)];
+        let (kept, rest) = shadowed_lights(&same.iter().collect::<Vec<_>>(), 2);
+        assert_eq!((names(&kept), names(&rest)), (vec!["x".to_string(), "y".into()], vec!["z".to_string()]));
+    }
+
+    #[test]
+    fn spot_and_point_lights_become_small_lights_with_their_cones() {
+        let s = small_light(&spot("s", 3.0)).unwrap();
+        assert!(s.is_spot() && s.is_valid() && !s.is_cacheable());
+        assert!((s.cos_outer - 0.6f32.cos()).abs() < 1e-6 && (s.cos_inner - 0.3f32.cos()).abs() < 1e-6);
+        assert_eq!(s.direction, [0.0, -1.0, 0.0]);
+        let p = small_light(&point("p", 3.0)).unwrap();
+        assert!(!p.is_spot() && p.is_cacheable());
+        assert_eq!(p.falloff(-1.0), 1.0);
+        assert!(small_light(&Light::Directional { name: "sun".into(), direction: Vec3::NEG_Y, irradiance: Vec3::ONE })
+            .is_none());
+    }
 }

@@ -1,6 +1,7 @@
-//! `render.lights`: many small point lights as deferred lights (unshadowed, no bounce): the
-//! light-volume pass that the volume's cache (`lpv.lights`) replaces for lights whose range is
-//! small next to a cell, and what lights the others.
+//! `render.lights`: point and spot lights without a shadow map as deferred lights (unshadowed, no
+//! bounce): the light-volume pass that the volume's cache (`lpv.lights`) replaces for point
+//! lights whose range is small next to a cell, and what lights the others, spots and the lights
+//! past the RSM budget included.
 
 use glam::Mat4;
 use lpv::{util, CachedLight};
@@ -13,6 +14,32 @@ pub(crate) const LIGHTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba1
 pub(crate) struct LightsView {
     pub clip_from_world: [[f32; 4]; 4],
     pub world_from_clip: [[f32; 4]; 4],
+}
+
+/// A deferred light on the GPU: WGSL `struct SmallLight` ([`CachedLight`] with `1 / range`, 0
+/// for a light without a range, in place of its range).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GpuSmallLight {
+    position: [f32; 3],
+    inv_range: f32,
+    intensity: [f32; 3],
+    cos_inner: f32,
+    direction: [f32; 3],
+    cos_outer: f32,
+}
+
+impl From<&CachedLight> for GpuSmallLight {
+    fn from(l: &CachedLight) -> Self {
+        Self {
+            position: l.position,
+            inv_range: if l.range.is_finite() { 1.0 / l.range } else { 0.0 },
+            intensity: l.intensity,
+            cos_inner: l.cos_inner,
+            direction: l.direction,
+            cos_outer: l.cos_outer,
+        }
+    }
 }
 
 pub(crate) struct GBufferViews<'a> {
@@ -119,7 +146,7 @@ impl DeferredLights {
         if list.is_empty() {
             return;
         }
-        let each = std::mem::size_of::<CachedLight>() as u64;
+        let each = std::mem::size_of::<GpuSmallLight>() as u64;
         if self.lights.as_ref().is_none_or(|b| b.size() < list.len() as u64 * each) {
             let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("render.lights.list"),
@@ -141,7 +168,8 @@ impl DeferredLights {
             ));
             self.lights = Some(buffer);
         }
-        queue.write_buffer(self.lights.as_ref().expect("made above"), 0, bytemuck::cast_slice(list));
+        let gpu: Vec<GpuSmallLight> = list.iter().map(GpuSmallLight::from).collect();
+        queue.write_buffer(self.lights.as_ref().expect("made above"), 0, bytemuck::cast_slice(&gpu));
     }
 
     pub fn count(&self) -> u32 {
@@ -217,12 +245,14 @@ mod tests {
         util::assert_wgsl_layout(
             &src,
             "SmallLight",
-            std::mem::size_of::<CachedLight>(),
+            std::mem::size_of::<GpuSmallLight>(),
             &[
-                ("position", std::mem::offset_of!(CachedLight, position)),
-                ("range", std::mem::offset_of!(CachedLight, range)),
-                ("intensity", std::mem::offset_of!(CachedLight, intensity)),
-                ("_pad", std::mem::offset_of!(CachedLight, _pad)),
+                ("position", std::mem::offset_of!(GpuSmallLight, position)),
+                ("inv_range", std::mem::offset_of!(GpuSmallLight, inv_range)),
+                ("intensity", std::mem::offset_of!(GpuSmallLight, intensity)),
+                ("cos_inner", std::mem::offset_of!(GpuSmallLight, cos_inner)),
+                ("direction", std::mem::offset_of!(GpuSmallLight, direction)),
+                ("cos_outer", std::mem::offset_of!(GpuSmallLight, cos_outer)),
             ],
         );
     }

@@ -1,19 +1,27 @@
-// render.lights: small point lights as deferred lights, the classic light-volume pass. Each light
-// is drawn as the screen rectangle that bounds the box around its range (instanced: one draw for
-// all), and every pixel it covers adds the light's unshadowed diffuse radiance from the G-buffer,
-// albedo / pi I W(d) cos / d^2 with KHR_lights_punctual's window W = clamp(1 - (d / range)^4, 0, 1),
-// blended additively. Prepended: lpv's sh.wgsl (texel_ndc, world_from_ndc, INV_PI).
+// render.lights: point and spot lights without a shadow map as deferred lights, the classic
+// light-volume pass. Each light is drawn as the screen rectangle that bounds the box around its
+// range, the whole screen for a light without one (instanced: one draw for all), and every pixel
+// it covers adds the light's unshadowed diffuse radiance from the G-buffer,
+// albedo / pi I S W(d) cos / d^2 with KHR_lights_punctual's window W = clamp(1 - (d / range)^4, 0, 1)
+// and spot falloff S (1 for a point light), blended additively. Prepended: lpv's sh.wgsl
+// (texel_ndc, world_from_ndc, INV_PI).
 
 struct LightsView {
     clip_from_world: mat4x4<f32>,
     world_from_clip: mat4x4<f32>,
 }
 
+// lpv_render's GpuSmallLight.
 struct SmallLight {
     position: vec3<f32>,
-    range: f32,
+    // 1 / range; 0 for a light without a range.
+    inv_range: f32,
     intensity: vec3<f32>,
-    _pad: f32,
+    cos_inner: f32,
+    // A spot's axis (the direction it shines in).
+    direction: vec3<f32>,
+    // lpv::lights::POINT_CONE (-2) for a point light: the falloff is 1 in every direction.
+    cos_outer: f32,
 }
 
 @group(0) @binding(0) var<storage, read> view: LightsView;
@@ -34,10 +42,22 @@ fn vs(@builtin(vertex_index) v: u32, @builtin(instance_index) i: u32) -> VsOut {
     let l = lights[i];
     var lo = vec2<f32>(1.0);
     var hi = vec2<f32>(-1.0);
-    var behind = false;
-    for (var k = 0u; k < 8u; k++) {
+    var behind = l.inv_range == 0.0;
+    // A point light's box is the cube around its ball; a spot's, the box around the cylinder
+    // from its apex to its range along the axis, of radius range sin(outer cone): it holds the
+    // cone and its spherical cap (the outer cone is at most 90 degrees).
+    let spot = l.cos_outer > -1.0;
+    let a = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(l.direction.x) > 0.9);
+    let side_u = normalize(cross(l.direction, a));
+    let side_v = cross(l.direction, side_u);
+    let radius = sqrt(max(1.0 - l.cos_outer * l.cos_outer, 0.0));
+    for (var k = 0u; k < 8u && !behind; k++) {
         let s = vec3<f32>(vec3<u32>(k & 1u, (k >> 1u) & 1u, k >> 2u)) * 2.0 - 1.0;
-        let c = view.clip_from_world * vec4<f32>(l.position + l.range * s, 1.0);
+        var corner = s;
+        if spot {
+            corner = l.direction * (0.5 * s.z + 0.5) + radius * (s.x * side_u + s.y * side_v);
+        }
+        let c = view.clip_from_world * vec4<f32>(l.position + corner / l.inv_range, 1.0);
         if c.w <= 1e-6 {
             behind = true;
         } else {
@@ -72,12 +92,15 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let p = world_from_ndc(view.world_from_clip, texel_ndc(px, size, d));
     let to_light = l.position - p;
     let d2 = max(dot(to_light, to_light), 1e-8);
-    let t = d2 / (l.range * l.range);
+    let t = d2 * l.inv_range * l.inv_range;
+    let w = to_light * inverseSqrt(d2);
     let n = normalize(textureLoad(normal, px, 0).xyz);
-    let cos_theta = dot(n, to_light) * inverseSqrt(d2);
-    if t >= 1.0 || cos_theta <= 0.0 {
+    let cos_theta = dot(n, w);
+    // glTF's spot falloff (lpv::CachedLight::falloff), of the direction of travel -w.
+    let f = clamp((dot(-w, l.direction) - l.cos_outer) / max(l.cos_inner - l.cos_outer, 0.001), 0.0, 1.0);
+    if t >= 1.0 || cos_theta <= 0.0 || f == 0.0 {
         discard;
     }
-    let e = l.intensity * ((1.0 - t * t) * cos_theta / d2);
+    let e = l.intensity * ((1.0 - t * t) * f * f * cos_theta / d2);
     return vec4<f32>(textureLoad(albedo, px, 0).rgb * e * INV_PI, 0.0);
 }

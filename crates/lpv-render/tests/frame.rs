@@ -871,6 +871,73 @@ fn small_lights_drawn_deferred_match_the_direct_pass_and_the_closed_form() {
     assert!(img.indirect.iter().all(|p| p.iter().all(|v| *v == 0.0)));
 }
 
+/// The spot and point lights past the RSM budget are drawn as deferred lights: 24 bright spots
+/// that light nothing (above the floor, pointing up) take the budget; a dim spot and a point
+/// light without a range, both over the floor, then light it as they do with shadow maps (the
+/// floor is open: nothing shadows it), falloff, window and all. (The spot's axis is not a unit
+/// vector: the direct pass once took it as it came.)
+#[test]
+fn lights_past_the_rsm_budget_are_drawn_deferred_and_light_as_with_shadow_maps() {
+    use lpv_scene::Light;
+    let ctx = gpu();
+    let settings = RenderSettings { width: 65, height: 65, ..Default::default() };
+    let spot = Light::Spot {
+        name: "dim spot".into(),
+        position: Vec3::new(0.1, 0.4, 0.0),
+        direction: Vec3::new(0.3, -1.0, 0.1),
+        intensity: Vec3::new(2.0, 1.0, 0.5),
+        inner_cone: 0.25,
+        outer_cone: 0.6,
+        // Its window ends on the floor: the rectangle drawn is the box around its cone.
+        range: 0.7,
+    };
+    let point = Light::Point {
+        name: "dim point".into(),
+        position: Vec3::new(-0.3, 0.5, 0.2),
+        intensity: Vec3::new(0.2, 0.4, 0.3),
+        range: f32::INFINITY,
+    };
+    let mut alone = dark_floor();
+    alone.lights.extend([spot.clone(), point.clone()]);
+    let mut full = Renderer::new(&ctx, &alone, &settings).unwrap();
+    assert!(full.warnings().is_empty(), "{:?}", full.warnings());
+    full.render(&ctx, None).unwrap();
+    let want = full.read_images(&ctx).unwrap().direct;
+    let mut crowded = dark_floor();
+    for i in 0..Renderer::MAX_PUNCTUAL_RSMS {
+        crowded.lights.push(Light::Spot {
+            name: format!("decoy {i}"),
+            position: Vec3::new(i as f32 * 0.05 - 0.6, 1.5, 0.0),
+            direction: Vec3::Y,
+            intensity: Vec3::splat(1000.0),
+            inner_cone: 0.2,
+            outer_cone: 0.5,
+            range: f32::INFINITY,
+        });
+    }
+    crowded.lights.extend([spot, point]);
+    let mut r = Renderer::new(&ctx, &crowded, &settings).unwrap();
+    // The dummy (six views), the spot and the point light (six) are past the budget.
+    assert_eq!(r.warnings().len(), 1);
+    assert!(r.warnings()[0].starts_with("3 of the scene's 27 spot and point lights are past the budget of 24 RSMs"));
+    assert_eq!(r.rsm_sides().len(), Renderer::MAX_PUNCTUAL_RSMS);
+    assert_eq!(r.small_lights().iter().filter(|l| l.is_spot()).count(), 1);
+    r.render(&ctx, None).unwrap();
+    let (cached, deferred) = r.small_light_split();
+    assert!(deferred >= 2 && cached + deferred == 3, "split {cached} cached, {deferred} deferred");
+    let got = r.read_images(&ctx).unwrap().direct;
+    let most = want.iter().map(|p| p[0]).fold(0.0f32, f32::max);
+    assert!(most > 0.0);
+    // The lights reach most of the floor.
+    let lit = want.iter().filter(|p| p[0] > 1e-3 * most).count();
+    assert!(lit > 65 * 65 / 2, "{lit} pixels lit");
+    for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+        for c in 0..3 {
+            assert!((g[c] - w[c]).abs() <= 2e-3 * w[c] + 2e-4 * most, "pixel {i} channel {c}: {} vs {}", g[c], w[c]);
+        }
+    }
+}
+
 #[test]
 fn small_lights_cached_in_the_volume_match_the_reference_lookup() {
     use glam::DVec3;

@@ -441,7 +441,7 @@ pub enum LpvError {
     RsmSide { index: usize, side: u32, largest: u32, smallest: u32 },
     #[error("light cache rule {0} cells is out of range (0 to {max})", max = lights::MAX_RANGE_CELLS)]
     LightCacheCells(f32),
-    #[error("cached light {index} is unusable: its position must be finite, its intensity finite and non-negative, its range finite and positive")]
+    #[error("cached light {index} is unusable: the volume caches point lights with a finite position, a finite non-negative intensity and a finite positive range (spot lights and lights without a range are drawn as deferred lights)")]
     CachedLight { index: usize },
     #[error("{count} cached lights need {bytes} bytes in one storage buffer, more than the adapter's {max}")]
     TooManyCachedLights { count: usize, bytes: u64, max: u64 },
@@ -995,7 +995,7 @@ impl Lpv {
         queue: &wgpu::Queue,
         list: &[lights::CachedLight],
     ) -> Result<(), LpvError> {
-        if let Some(index) = list.iter().position(|l| !l.is_valid()) {
+        if let Some(index) = list.iter().position(|l| !l.is_cacheable()) {
             return Err(LpvError::CachedLight { index });
         }
         self.note_change();

@@ -9,34 +9,107 @@ use crate::reference::lights as reference;
 use crate::util;
 use crate::GridUniform;
 
-/// A small point light to cache in the volume: the GPU layout of WGSL `struct CachedLight`.
+/// A small light without a shadow map: a point light, or a spot light (`cos_outer` above
+/// [`POINT_CONE`]), cached in the volume (point lights of a finite range only) or drawn as a
+/// deferred light by `lpv_render`. The GPU layout of WGSL `struct CachedLight`.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct CachedLight {
     /// World position (m).
     pub position: [f32; 3],
     /// Distance (m) at which KHR_lights_punctual's window `clamp(1 - (d / range)^4, 0, 1)`
     /// ends the light: at most [`MAX_RANGE_CELLS`] cells of the volume it is cached in.
+    /// `f32::INFINITY` for a light without a range (a deferred light only).
     pub range: f32,
-    /// Radiant intensity, W/sr per channel.
+    /// Radiant intensity (on the axis of a spot), W/sr per channel.
     pub intensity: [f32; 3],
-    pub _pad: f32,
+    /// Cosine of a spot's inner cone angle (full intensity within it).
+    pub cos_inner: f32,
+    /// A spot's axis: the unit direction it shines in.
+    pub direction: [f32; 3],
+    /// Cosine of a spot's outer cone angle (no light outside it); [`POINT_CONE`] for a point
+    /// light.
+    pub cos_outer: f32,
 }
+
+/// The cone cosines of a point light: below every direction's cosine, so that glTF's spot
+/// falloff `clamp((cos - cos_outer) / max(cos_inner - cos_outer, 0.001), 0, 1)^2` is 1 in every
+/// direction.
+pub const POINT_CONE: f32 = -2.0;
 
 /// The largest range, in cells of the finest volume, of a light that can be cached.
 pub const MAX_RANGE_CELLS: f32 = reference::MAX_RANGE_CELLS as f32;
 
 impl CachedLight {
+    /// A point light.
     pub fn new(position: glam::Vec3, intensity: glam::Vec3, range: f32) -> Self {
-        Self { position: position.to_array(), range, intensity: intensity.to_array(), _pad: 0.0 }
+        Self {
+            position: position.to_array(),
+            range,
+            intensity: intensity.to_array(),
+            cos_inner: POINT_CONE,
+            direction: [0.0, 0.0, -1.0],
+            cos_outer: POINT_CONE,
+        }
     }
 
-    /// Finite position, finite non-negative intensity and a finite positive range.
+    /// A spot light along `direction` with KHR_lights_punctual's cone angles (radians from the
+    /// axis, `0 <= inner <= outer <= pi / 2`) and falloff between them.
+    pub fn spot(
+        position: glam::Vec3,
+        direction: glam::Vec3,
+        intensity: glam::Vec3,
+        inner_cone: f32,
+        outer_cone: f32,
+        range: f32,
+    ) -> Self {
+        Self {
+            position: position.to_array(),
+            range,
+            intensity: intensity.to_array(),
+            cos_inner: inner_cone.cos().clamp(0.0, 1.0),
+            direction: direction.normalize_or_zero().to_array(),
+            // cos(pi / 2) rounds to -4e-8 in f32.
+            cos_outer: outer_cone.cos().clamp(0.0, 1.0),
+        }
+    }
+
+    /// Whether this is a spot light (its cone narrower than the whole sphere).
+    pub fn is_spot(&self) -> bool {
+        self.cos_outer > POINT_CONE
+    }
+
+    /// glTF's spot falloff in a direction of travel whose cosine to the axis is `cos`: 1 for a
+    /// point light.
+    pub fn falloff(&self, cos: f32) -> f32 {
+        let t = ((cos - self.cos_outer) / (self.cos_inner - self.cos_outer).max(0.001)).clamp(0.0, 1.0);
+        t * t
+    }
+
+    /// Finite position, finite non-negative intensity, a positive range (finite or infinite),
+    /// and for a spot a unit axis and cones with `0 <= cos_outer <= cos_inner <= 1`; a point
+    /// light's cones are both [`POINT_CONE`].
     pub fn is_valid(&self) -> bool {
+        let axis = glam::Vec3::from(self.direction);
+        let cones = if self.is_spot() {
+            axis.is_finite()
+                && (axis.length() - 1.0).abs() < 1e-3
+                && (0.0..=1.0).contains(&self.cos_outer)
+                && (self.cos_outer..=1.0).contains(&self.cos_inner)
+        } else {
+            self.cos_outer == POINT_CONE && self.cos_inner == POINT_CONE
+        };
         self.position.iter().all(|v| v.is_finite())
             && self.intensity.iter().all(|v| v.is_finite() && *v >= 0.0)
-            && self.range.is_finite()
+            && !self.range.is_nan()
             && self.range > 0.0
+            && cones
+    }
+
+    /// Whether the volume can cache it ([`crate::Lpv::set_cached_lights`]): a valid point light
+    /// of a finite range. Spot lights and lights without a range are drawn as deferred lights.
+    pub fn is_cacheable(&self) -> bool {
+        self.is_valid() && !self.is_spot() && self.range.is_finite()
     }
 }
 
@@ -207,7 +280,9 @@ mod tests {
                 ("position", std::mem::offset_of!(CachedLight, position)),
                 ("range", std::mem::offset_of!(CachedLight, range)),
                 ("intensity", std::mem::offset_of!(CachedLight, intensity)),
-                ("_pad", std::mem::offset_of!(CachedLight, _pad)),
+                ("cos_inner", std::mem::offset_of!(CachedLight, cos_inner)),
+                ("direction", std::mem::offset_of!(CachedLight, direction)),
+                ("cos_outer", std::mem::offset_of!(CachedLight, cos_outer)),
             ],
         );
     }

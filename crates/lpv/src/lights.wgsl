@@ -28,11 +28,14 @@ struct LightsParams {
     directions: array<vec4<f32>, 240>,
 }
 
+// lpv::CachedLight; the cache holds point lights only (the cone is not read).
 struct CachedLight {
     position: vec3<f32>,
     range: f32,
     intensity: vec3<f32>,
-    _pad: f32,
+    cos_inner: f32,
+    direction: vec3<f32>,
+    cos_outer: f32,
 }
 
 @group(0) @binding(0) var<storage, read> params: LightsParams;

@@ -205,6 +205,17 @@ fn unusable_lights_and_ranges_past_the_footprint_are_errors() {
         (CachedLight { range: f32::INFINITY, ..good }, "infinite range"),
         (CachedLight { intensity: [1.0, -1.0, 0.0], ..good }, "negative intensity"),
         (CachedLight { position: [f32::NAN, 0.0, 0.0], ..good }, "NaN position"),
+        (CachedLight::spot(Vec3::ONE, Vec3::NEG_Y, Vec3::ONE, 0.2, 0.5, 0.3), "a spot light"),
+        (CachedLight { cos_outer: 0.5, cos_inner: 0.9, direction: [0.0, 2.0, 0.0], ..good }, "a spot's axis not unit"),
+        (
+            CachedLight {
+                cos_outer: 0.9,
+                cos_inner: 0.5,
+                ..CachedLight::spot(Vec3::ONE, Vec3::Y, Vec3::ONE, 0.2, 0.5, 0.3)
+            },
+            "cones crossed",
+        ),
+        (CachedLight { cos_inner: 0.3, ..good }, "a point light with one cone"),
     ] {
         let e = lpv.set_cached_lights(&ctx.device, &ctx.queue, &[good, bad]).unwrap_err();
         assert!(matches!(e, lpv::LpvError::CachedLight { index: 1 }), "{what}: {e}");
