@@ -17,7 +17,7 @@ fn shared_scene() -> PathBuf {
 /// The indirect relative MAE recorded in docs/results.md ("Reach") for the defaults (32^3, the
 /// sweep transport with 4 bins per face side and its temporal jitter, geometry volume, injection
 /// shift, the lookup half a cell out over the cells in front).
-const RECORDED_INDIRECT_REL_MAE: f64 = 0.405;
+const RECORDED_INDIRECT_REL_MAE: f64 = 0.403;
 
 #[test]
 fn cornell_sun_matches_the_path_tracer() {
@@ -57,11 +57,11 @@ fn cornell_sun_matches_the_path_tracer() {
         "indirect rel MAE {mae:.3} rose more than 5 points above the recorded {RECORDED_INDIRECT_REL_MAE}"
     );
     // Issue 23: what a person sees, guarded at the recorded figures (docs/results.md, "The
-    // picture"): FLIP of the picture 0.404, band-pass error of the indirect light 0.173.
+    // picture"): FLIP of the picture 0.402, band-pass error of the indirect light 0.171.
     let p = &m["perceptual"];
     let (flip, band) = (p["picture_flip"].as_f64().unwrap(), p["indirect_bandpass"].as_f64().unwrap());
-    assert!(flip <= 0.404 + 0.02, "picture FLIP {flip:.3} rose above the recorded 0.404");
-    assert!(band <= 0.173 + 0.01, "indirect band-pass error {band:.3} rose above the recorded 0.173");
+    assert!(flip <= 0.402 + 0.02, "picture FLIP {flip:.3} rose above the recorded 0.402");
+    assert!(band <= 0.171 + 0.01, "indirect band-pass error {band:.3} rose above the recorded 0.171");
     assert!(out.join("error_indirect.png").is_file() && out.join("error_direct.png").is_file());
     std::fs::remove_dir_all(&out).ok();
 }
@@ -152,10 +152,10 @@ fn builtin_atrium_against_its_reference() {
 /// The box lit by a spot light and by a point light (issue 12) against their path-traced
 /// references (tools/reference/cornell-spot and cornell-point, made with glTF's spot falloff):
 /// direct energy within 3 %, indirect energy 0.67 to 1.5, and the indirect error guarded at its
-/// recorded figure (spot 27.4 %, point 20.9 %).
+/// recorded figure (spot 27.2 %, point 20.9 %).
 #[test]
 fn spot_and_point_lit_boxes_against_their_references() {
-    for (name, recorded) in [("cornell-spot", 0.274), ("cornell-point", 0.209)] {
+    for (name, recorded) in [("cornell-spot", 0.272), ("cornell-point", 0.209)] {
         let m = render_and_compare(name, &[name], &builtin_reference(name));
         println!("{name}: {m}");
         let e = m["direct"]["energy"]["luminance"].as_f64().unwrap();
@@ -168,13 +168,39 @@ fn spot_and_point_lit_boxes_against_their_references() {
     }
 }
 
+/// The held-out scenes (issue 23, part 5: references of our own that no default was tuned on;
+/// tools/reference/README.md): the indirect energy within 0.1 of its recorded figure and the
+/// MAE at most 5 points above it (docs/results.md, "The picture": thin-wall's room A 0.883 and
+/// 27.3 %, the atrium's courtyard 0.817 and 34.3 %, the room lit through its roof 0.900 and
+/// 51.2 %, the last 0.672 and 80.7 % before a lit roof's light stopped crossing the roof).
+#[test]
+fn held_out_scenes_against_their_references() {
+    let roof = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tools/reference/scenes/roof_room.gltf");
+    let roof = roof.to_str().unwrap();
+    for (name, args, energy, mae) in [
+        ("thin-wall-a", vec!["thin-wall", "--camera", "0"], 0.883, 0.273),
+        ("atrium-courtyard", vec!["atrium", "--camera", "0"], 0.817, 0.343),
+        ("roof-room", vec![roof], 0.900, 0.512),
+    ] {
+        let m = render_and_compare(name, &args, &builtin_reference(name));
+        let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
+        let got = m["indirect"]["rel_mae"].as_f64().unwrap();
+        println!("{name}: indirect energy {e:.3}, MAE {got:.3}");
+        assert_eq!(m["indirect"]["non_finite"], 0);
+        assert!((e - energy).abs() <= 0.1, "{name}: indirect energy {e:.3}, recorded {energy}");
+        assert!(got <= mae + 0.05, "{name}: indirect rel MAE {got:.3} rose more than 5 points above {mae}");
+    }
+}
+
 /// Three cascades on the atrium's shaded gallery (issue 11): no worse than one volume overall,
 /// and better on the right 30 % of the image (the near wall and floor, which the finest cascade
 /// lights). Recorded (tools/cascades.sh): overall 38.5 % -> 34.9 %, right 30 % 27.8 % -> 20.2 %,
 /// with the plain lookup; with the lookup in front (issue 23; docs/results.md, "The picture"),
 /// at 10 frames: one volume 41.0 % (right 34.6 %), three cascades 35.7 % (right 27.0 %): the
 /// near wall lies in the back halves of the finest cascade's cells, whose cells behind it had
-/// given it a tenth of its light.
+/// given it a tenth of its light. With the sweep's own light occluded in the bins it faces away
+/// from (issue 23, a lit roof's light through the roof): one volume 39.3 % (right 33.2 %), three
+/// cascades 36.2 % (right 29.1 %).
 #[test]
 fn three_cascades_beat_one_volume_near_the_camera_in_the_atrium() {
     let reference = builtin_reference("atrium");
@@ -192,7 +218,7 @@ fn three_cascades_beat_one_volume_near_the_camera_in_the_atrium() {
     println!("one volume {one:.3} (near {one_near:.3}), three cascades {three:.3} (near {three_near:.3})");
     assert!(three <= one + 0.005, "three cascades' indirect MAE {three:.3} is worse than one volume's {one:.3}");
     assert!(three_near < one_near - 0.03, "near the camera: three cascades {three_near:.3}, one volume {one_near:.3}");
-    assert!(three <= 0.377 && three_near <= 0.29, "three cascades rose above the recorded 35.7 % and 27.0 %");
+    assert!(three <= 0.382 && three_near <= 0.311, "three cascades rose above the recorded 36.2 % and 29.1 %");
 }
 
 fn lpv() -> Command {

@@ -216,7 +216,11 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
                 leaving = unpack2x16unorm(transmittance[i / 2u])[i % 2u];
             }
             let emitted = vec3<f32>(dot(inj_r, bin.basis), dot(inj_g, bin.basis), dot(inj_b, bin.basis)) * bin.inv_projected;
-            next[base + id.x + (n + 2u) * id.y] = vec4<f32>(leaving * arriving + emitted, 0.0);
+            // The cell's own light crosses its first face unoccluded in the bins its injected
+            // light faces (its surfaces lie behind it); the others cross it like what arrived
+            // (reference::sweep::own_light_is_unoccluded).
+            let facing = dot((inj_r + inj_g + inj_b).yzw, bin.basis.yzw) > 0.0;
+            next[base + id.x + (n + 2u) * id.y] = vec4<f32>(leaving * arriving + select(leaving, 1.0, facing) * emitted, 0.0);
         }
         if !inside {
             continue;

@@ -529,6 +529,61 @@ mod in_front_tests {
         })
     }
 
+    /// A sunlit roof (16 x 16 cells of 1 m, the whole volume's width, at `z = 8 + d`) swept with
+    /// the fuzzy occlusion of its surfels: the band-0 light of the cells wholly below it, and of
+    /// those wholly above it. Its VPLs shifted half a cell along its normal and half a cell
+    /// towards the sun, as the defaults do.
+    fn roof_light_below_and_above(d: f64) -> (f64, f64) {
+        use super::geometry::{face_transmittance, inject_geometry, OcclusionModel, Surfel};
+        use super::sweep::{bin_transmittance, sweep, SweepOcclusion};
+        let grid = GridPlacement { origin: Vec3::ZERO, cell_size: 1.0, resolution: 16 };
+        let roof = 8.0 + d;
+        let sun = DVec3::new(0.5, 0.18, 0.85).normalize();
+        let shift = InjectionShift { normal_cells: 0.5, light_cells: 0.5, light: sun.extend(0.0) };
+        let (mut surfels, mut vpls) = (Vec::new(), Vec::new());
+        for i in 0..64 {
+            for j in 0..64 {
+                let p = DVec3::new((i as f64 + 0.5) / 4.0, (j as f64 + 0.5) / 4.0, roof);
+                surfels.push(Surfel { position: p, normal: DVec3::Z, area: 0.0625, albedo: None });
+                vpls.push(vpl_from_surfel(p, DVec3::Z, DVec3::splat(PI * 0.0625), &grid, &shift));
+            }
+        }
+        let gv = inject_geometry(&[surfels], &grid, OcclusionModel::AbsCosine);
+        let (faces, bins) = (face_transmittance(&gv, 16), bin_transmittance(&gv, 16, 4));
+        let volume = sweep(&inject(&vpls, &grid), 4, Some(SweepOcclusion { bins: &bins, faces: &faces }));
+        let (mut below, mut above) = (0.0, 0.0);
+        for z in 0..16 {
+            for y in 0..16 {
+                for x in 0..16 {
+                    let c0 = volume.cells[volume.index(glam::IVec3::new(x, y, z)).unwrap()][0][0];
+                    if (z + 1) as f64 <= roof {
+                        below += c0;
+                    } else if z as f64 >= roof {
+                        above += c0;
+                    }
+                }
+            }
+        }
+        (below, above)
+    }
+
+    #[test]
+    fn a_sunlit_roof_s_light_does_not_cross_the_roof_wherever_it_lies_in_its_cell() {
+        // The two-band lobe of the roof's VPLs stays positive to 120 degrees from the normal
+        // and is negative behind; the light a cell emits crossed its first face unoccluded in
+        // every bin, so where the VPLs landed in the cell just above the face the roof blocks
+        // (d = 0, 0.5 and 0.75 here: the shifts add 0.9 cells up), the lobe's light crossed
+        // the roof into the room, negative light the most: measured before the fix, below /
+        // above = -0.101, -0.003, -0.103, -0.103 for d = 0, 0.25, 0.5, 0.75, and -0.005,
+        // -0.003, -0.005, -0.005 after (the negative light made the walls black in a held-out
+        // room lit through its roof, docs/results.md).
+        for d in [0.0, 0.25, 0.5, 0.75] {
+            let (below, above) = roof_light_below_and_above(d);
+            println!("roof at 8 + {d}: below {below:.4}, above {above:.4}, ratio {:.5}", below / above);
+            assert!(above > 0.0 && (below / above).abs() < 0.01, "d {d}: below {below}, above {above}");
+        }
+    }
+
     #[test]
     fn a_wall_s_light_on_the_floor_does_not_depend_on_where_the_floor_lies_in_its_cell() {
         // The floor through the back half of its cell (d >= 1/2) is blocked by the cell's top

@@ -389,11 +389,23 @@ fn arriving(
 /// reaches it in every bin. Each bin's light starts at its source cells, `L . basis_m /
 /// projected_m`, and is carried from slice to slice; the face it crosses leaving a cell along
 /// the bin's axis multiplies what arrived there (the light emitted in a cell crosses its first
-/// face unoccluded, as the first propagation step: its own surface lies on it), and the faces
+/// face unoccluded in the bins it faces, [`own_light_is_unoccluded`]), and the faces
 /// it crosses sideways into the next slice's cell multiply what moved across. A cell counts
 /// what arrives, not what it emits.
 pub fn sweep(injected: &ShGrid, k: u32, occlusion: Option<SweepOcclusion>) -> ShGrid {
     sweep_along(injected, &sweep_bins(k), None, occlusion)
+}
+
+/// Whether a cell's own light (its injected volume, `cell`) crosses its first face unoccluded
+/// in `bin`: where the bin lies on the side its injected light faces, `sum_ch L1 . basis1 > 0`
+/// (the band-1 parts). A VPL's surface lies behind it: in those bins the surface's own blocking
+/// of the cell's faces (the geometry volume rounds a surface to the nearest face, and blocks
+/// the side faces of the cells beside it) would stop its own light. In the others the surface
+/// is in the way: a lit roof's light, whose two-band lobe stays positive to 120 degrees from
+/// its normal, would otherwise cross the roof through the face it lies on into the room below
+/// wherever its VPLs land in the cell above that face.
+pub fn own_light_is_unoccluded(cell: &[Sh4; 3], bin: &SweepBin) -> bool {
+    (1..4).map(|i| (cell[0][i] + cell[1][i] + cell[2][i]) * bin.basis[i]).sum::<f64>() > 0.0
 }
 
 /// `k^2` of a list of `6 k^2` bins.
@@ -457,10 +469,11 @@ pub fn sweep_along(
                         continue;
                     };
                     let leaving = occlusion.map_or(1.0, |o| o.bins.leaving(c, &bin));
+                    let own = if own_light_is_unoccluded(&injected.cells[idx], &bin) { 1.0 } else { leaving };
                     for ch in 0..3 {
                         sh::sh_add_scaled(&mut out.cells[idx][ch], &bin.basis, arriving[ch]);
                         let emitted = sh::sh_dot(&injected.cells[idx][ch], &bin.basis) / bin.projected;
-                        next[at][ch] = leaving * arriving[ch] + emitted;
+                        next[at][ch] = leaving * arriving[ch] + own * emitted;
                     }
                 }
             }
