@@ -51,7 +51,7 @@ pub struct ViewArgs {
     #[arg(long, default_value = "")]
     hold: String,
     /// Scripted: change a setting before the first frame, KEY=VALUE: occlusion, dampening,
-    /// ssao, ssgi, glossy, fly (on or off); exposure, fog, sun-scale, normal-shift, light-shift
+    /// lookup-in-front, ssao, ssgi, glossy, fly (on or off); exposure, fog, sun-scale, normal-shift, light-shift
     /// (numbers); grid, iterations, cascades, cascade, slice, sun-index (whole numbers); sun
     /// (AZIMUTH,ELEVATION in degrees); view (final, direct, indirect, cascades, rsm-flux,
     /// rsm-normal, rsm-depth, volume, geometry).
@@ -123,6 +123,7 @@ impl Live {
         match k {
             "occlusion" => s.lpv.geometry_volume = on()?,
             "dampening" => s.lpv.dampening = on()?,
+            "lookup-in-front" => s.lpv.lookup_in_front = on()?,
             "ssao" => s.ssao = on()?,
             "ssgi" => s.ssgi = on()?,
             "glossy" => s.glossy = on()?,
@@ -153,7 +154,7 @@ impl Live {
                 (self.sun_azimuth, self.sun_elevation) = (az, el);
             }
             _ => bail!(
-                "--set {k}: unknown key (occlusion, dampening, ssao, ssgi, glossy, fly, exposure, fog, sun-scale, \
+                "--set {k}: unknown key (occlusion, dampening, lookup-in-front, ssao, ssgi, glossy, fly, exposure, fog, sun-scale, \
                  normal-shift, light-shift, grid, iterations, cascades, cascade, slice, sun-index, view, sun)"
             ),
         }
@@ -755,6 +756,7 @@ fn settings_panel(ui: &mut egui::Ui, live: &mut Live, facts: &PanelFacts) {
     ui.add(egui::Slider::new(&mut s.lpv.light_shift_cells, 0.0..=1.0).text("light shift (cells)"));
     ui.checkbox(&mut s.lpv.geometry_volume, "occlusion (geometry volume)");
     ui.checkbox(&mut s.lpv.dampening, "dampening");
+    ui.checkbox(&mut s.lpv.lookup_in_front, "lookup in front of the surface");
     ui.checkbox(&mut s.ssao, "SSAO");
     ui.checkbox(&mut s.ssgi, "SSGI");
     ui.checkbox(&mut s.glossy, "glossy reflections");
@@ -1066,6 +1068,7 @@ mod tests {
         const KEYS: &[&str] = &[
             "occlusion",
             "dampening",
+            "lookup-in-front",
             "ssao",
             "ssgi",
             "glossy",
