@@ -274,6 +274,22 @@ fn held_faces(id: vec3<u32>) -> vec3<bool> {
     return vec3<bool>(inside.y && inside.z, inside.z && inside.x, inside.x && inside.y);
 }
 
+// The share of a sum c's blocking that the faces normal to `axis` take
+// (reference::geometry::axis_share): sum A n_a^2 over the largest of the three axes'.
+fn axis_share(c: Sh6, axis: u32) -> f32 {
+    let q = vec3<f32>(sh6_dot(c, sh6_basis(vec3<f32>(1.0, 0.0, 0.0))), sh6_dot(c, sh6_basis(vec3<f32>(0.0, 1.0, 0.0))),
+        sh6_dot(c, sh6_basis(vec3<f32>(0.0, 0.0, 1.0))));
+    var f = max(8.0 * q - vec3<f32>(q.x + q.y + q.z), vec3<f32>(0.0));
+    if SQUARED_COSINE {
+        f = max(q, vec3<f32>(0.0));
+    }
+    let top = max(f.x, max(f.y, f.z));
+    if top > 0.0 {
+        return clamp(f[axis] / top, 0.0, 1.0);
+    }
+    return 1.0;
+}
+
 // projected_area for four bins at once: `g` indexes the first of their seven vec4.
 fn projected_area4(c: Sh6, g: u32) -> vec4<f32> {
     let q = c.a.x * bin_bases[g] + c.a.y * bin_bases[g + 1u] + c.a.z * bin_bases[g + 2u] + c.a.w * bin_bases[g + 3u]
@@ -312,12 +328,15 @@ fn resolve_bins(id: vec3<u32>, axis: u32) {
         }
         return;
     }
+    let share0 = axis_share(c0, axis);
+    let share1 = axis_share(c1, axis);
     // Four bins at a time (BINS is 4, 16 or 36); a group's last vec4 is their face scales.
     for (var b = 0u; b < BINS; b += 4u) {
         let g = (axis * 9u + b / 4u) * 7u;
-        var blocked = max(projected_area4(c0, g), projected_area4(c1, g));
+        var blocked = max(share0 * projected_area4(c0, g), share1 * projected_area4(c1, g));
         for (var s = 2u; s < resolve_params.source_count; s++) {
-            blocked = max(blocked, projected_area4(corner_sum(s * per_source, corners), g));
+            let c = corner_sum(s * per_source, corners);
+            blocked = max(blocked, axis_share(c, axis) * projected_area4(c, g));
         }
         let t = vec4<f32>(1.0) - clamp(bin_bases[g + 6u] * blocked, vec4<f32>(0.0), vec4<f32>(1.0));
         bin_transmittance[out + b / 2u] = pack2x16unorm(t.xy);
@@ -352,9 +371,10 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
     var slanted = vec4<f32>(0.0);
     for (var s = 0u; s < resolve_params.source_count; s++) {
         let c = corner_sum(s * per_source, corners);
-        straight = max(straight, 0.25 * projected_area(c, basis0));
+        let share = axis_share(c, axis);
+        straight = max(straight, 0.25 * share * projected_area(c, basis0));
         let b = vec4<f32>(projected_area(c, basis1), projected_area(c, basis2), projected_area(c, basis3), projected_area(c, basis4));
-        slanted = max(slanted, b * scale);
+        slanted = max(slanted, share * b * scale);
     }
     let out = face_index(g, vec3<i32>(id)) * 15u + axis * 5u;
     transmittance[out] = 1.0 - clamp(straight, 0.0, 1.0);

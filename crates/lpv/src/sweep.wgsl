@@ -54,6 +54,18 @@ struct SweepStep {
     _pad1: u32,
 }
 
+// The flux a cell of injected SH radiance l (one channel; |l1| = band1) emits into a bin of
+// basis `basis` (reference::sweep::emitted_into): alpha of a clamped cosine lobe about l1's
+// direction and 1 - alpha of a constant, with l's bands 0 and 1.
+fn emitted_into(l: vec4<f32>, band1: f32, basis: vec4<f32>) -> f32 {
+    if l.x <= 0.0 || band1 == 0.0 {
+        return dot(l, basis);
+    }
+    let alpha = min(band1 / (1.1547005383792515 * l.x), 1.0);
+    let along = dot(l.yzw, basis.yzw) / (SH_C1 * band1);
+    return (1.0 - alpha) * l.x * basis.x + alpha * 4.0 * SH_C0 * l.x * max(along, 0.0);
+}
+
 @group(0) @binding(0) var<storage, read> params: SweepParams;
 @group(0) @binding(1) var<storage, read> slice_step: SweepStep;
 // [channel][cell] f32 SH: the injected volume, and the sum the sweep adds to.
@@ -169,6 +181,7 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             inj_g = injected[o + count];
             inj_b = injected[o + 2u * count];
         }
+        let band1 = vec3<f32>(length(inj_r.yzw), length(inj_g.yzw), length(inj_b.yzw));
         // The face light leaves this cell through belongs to the cell on its plus side.
         var owner = cell;
         if side == 0u {
@@ -215,7 +228,8 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
                 let i = slots + bin.slot;
                 leaving = unpack2x16unorm(transmittance[i / 2u])[i % 2u];
             }
-            let emitted = vec3<f32>(dot(inj_r, bin.basis), dot(inj_g, bin.basis), dot(inj_b, bin.basis)) * bin.inv_projected;
+            let emitted = vec3<f32>(emitted_into(inj_r, band1.x, bin.basis), emitted_into(inj_g, band1.y, bin.basis),
+                emitted_into(inj_b, band1.z, bin.basis)) * bin.inv_projected;
             // The cell's own light crosses its first face unoccluded in the bins its injected
             // light faces (its surfaces lie behind it); the others cross it like what arrived
             // (reference::sweep::own_light_is_unoccluded).

@@ -279,9 +279,37 @@ pub fn face_blocking(gv: &GeometryVolume, c: IVec3, axis: usize, w: DVec3) -> f6
                 *s += v;
             }
         }
-        b = b.max(gv.model.blocking(&sum, w) / (4.0 * w[axis].abs()));
+        b = b.max(axis_share(gv.model, &sum, axis) * gv.model.blocking(&sum, w) / (4.0 * w[axis].abs()));
     }
     b.clamp(0.0, 1.0)
+}
+
+/// The share of a sum `c` of surfels' blocking that the faces normal to `axis` take: the
+/// surfels' `sum A n_a^2` over the largest of the three axes' (0 to 1; 1 where `c` is empty).
+/// A surface blocks the light that crosses it, and light crosses a plane of normal `n` only
+/// through faces of the axes along which `n` has a part: a floor lies on the faces normal to
+/// `y` and crosses no face normal to `x` or `z` (it touches them along their edges), so it
+/// blocks those not at all, which the plain sum made it do by `Q(w) / (4 |w.a|)`: a floor
+/// blocked the side faces of the cells just above it by `tan / 2` for light coming down onto it,
+/// light it should receive (the receiver's own blocking, docs/results.md "The picture"). A
+/// surface at 45 degrees between two axes keeps its whole blocking on both.
+///
+/// Bands 0 and 2 hold `sum A n_a^2`: `AbsCosine` sums evaluate along an axis to
+/// `Q_a = sum A (1/2 + (5/8) P2(n_a))`, whose three values add to `(3/2) sum A`, so
+/// `sum A n_a^2` is proportional to `8 Q_a - (Q_x + Q_y + Q_z)`; `SquaredCosine` sums evaluate to
+/// `sum A n_a^2` itself.
+pub fn axis_share(model: OcclusionModel, c: &Sh6, axis: usize) -> f64 {
+    let q = DVec3::AXES.map(|e| sh::sh6_eval(c, e));
+    let f = match model {
+        OcclusionModel::AbsCosine => q.map(|qa| (8.0 * qa - (q[0] + q[1] + q[2])).max(0.0)),
+        OcclusionModel::SquaredCosine => q.map(|qa| qa.max(0.0)),
+    };
+    let top = f[0].max(f[1]).max(f[2]);
+    if top > 0.0 {
+        (f[axis] / top).clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
 }
 
 pub fn face_transmittance(gv: &GeometryVolume, resolution: u32) -> FaceTransmittance {
@@ -627,6 +655,39 @@ mod tests {
     }
 
     #[test]
+    fn a_surface_s_blocking_goes_to_the_faces_it_crosses() {
+        for model in [OcclusionModel::AbsCosine, OcclusionModel::SquaredCosine] {
+            let sum = |normals: &[DVec3]| {
+                let mut c = [0.0; 6];
+                for n in normals {
+                    for (a, v) in c.iter_mut().zip(model.project(*n)) {
+                        *a += v;
+                    }
+                }
+                c
+            };
+            // A floor crosses only the faces normal to y.
+            let floor = sum(&[DVec3::Y]);
+            let share = |c: &Sh6| [0, 1, 2].map(|a| axis_share(model, c, a));
+            let [x, y, z] = share(&floor);
+            assert!(x.abs() < 1e-12 && (y - 1.0).abs() < 1e-12 && z.abs() < 1e-12, "{model:?} floor {x} {y} {z}");
+            // At 45 degrees between x and y: all of it on both, none on z.
+            let [x, y, z] = share(&sum(&[DVec3::new(1.0, 1.0, 0.0).normalize()]));
+            assert!((x - 1.0).abs() < 1e-12 && (y - 1.0).abs() < 1e-12 && z.abs() < 1e-12, "{model:?} 45: {x} {y} {z}");
+            // A corner (a floor and a wall of equal area): both axes whole.
+            let [x, y, z] = share(&sum(&[DVec3::Y, DVec3::X]));
+            assert!((x - 1.0).abs() < 1e-12 && (y - 1.0).abs() < 1e-12 && z.abs() < 1e-12, "{model:?} corner");
+            // Nothing there: 1 (no blocking to share anyway).
+            assert_eq!(share(&[0.0; 6]), [1.0; 3]);
+            // Sign and rotation about the axis do not matter.
+            let tilted = DVec3::new(0.3, -0.9, 0.2).normalize();
+            let (a, b) = (share(&sum(&[tilted])), share(&sum(&[-tilted])));
+            assert!(a.iter().zip(b).all(|(p, q)| (p - q).abs() < 1e-12));
+            assert!((a[1] - 1.0).abs() < 1e-12 && a[0] > 0.0 && a[0] < 0.2, "{model:?} {a:?}");
+        }
+    }
+
+    #[test]
     fn a_wall_filling_a_face_stops_straight_light_and_slows_grazing_light() {
         let g = grid(6);
         // x = 1.5 m is the face between cells 2 and 3 (cell 0.5 m).
@@ -649,11 +710,14 @@ mod tests {
         for (k, t) in got.iter().enumerate().skip(1) {
             assert!((t - (1.0 - tilted)).abs() < 1e-12, "direction {k}: {t} want {}", 1.0 - tilted);
         }
-        // Faces parallel to the wall that it cuts through the middle of the geometry cells
-        // (y and z faces of the cells on either side) see the in-plane 3/16, half of it per
-        // geometry cell pair: mean of two cells holding the wall and two empty ones.
-        let along = at(IVec3::new(3, 2, 2), 1, 0);
-        assert!((along - (1.0 - 0.5 * 3.0 / 16.0)).abs() < 1e-12, "{along}");
+        // The y and z faces of the cells on either side touch the wall only along an edge: light
+        // crossing them does not cross the wall, and they take none of its blocking
+        // (axis_share; they took half its in-plane 3/16 before: the receiver's own blocking).
+        for axis in [1, 2] {
+            for k in 0..5 {
+                assert_eq!(at(IVec3::new(3, 2, 2), axis, k), 1.0, "axis {axis} direction {k}");
+            }
+        }
         // Far from the wall nothing blocks.
         assert_eq!(at(IVec3::new(0, 2, 2), 0, 0), 1.0);
     }
@@ -667,14 +731,12 @@ mod tests {
         for k in 0..5 {
             assert!(t.at(IVec3::new(3, 2, 2))[0][k].abs() < 1e-12, "direction {k}: {:?}", t.at(IVec3::new(3, 2, 2)));
         }
-        // Light travelling in the wall's plane crosses faces it cuts with nothing in its way.
+        // The faces normal to y and z, which the wall touches only along their edges, take none
+        // of its blocking in any direction (axis_share).
         for axis in [1, 2] {
             for k in 0..5 {
                 let along = t.at(IVec3::new(3, 2, 2))[axis][k];
-                let w = blocking_directions(axis)[k];
-                // Only the directions tilted towards the wall's normal (x) see it, by |w.x|.
-                let want = 1.0 - (0.5 * 4.0 * w.x.abs() / (4.0 * w[axis])).min(1.0);
-                assert!((along - want).abs() < 1e-12, "axis {axis} direction {k}: {along}, want {want}");
+                assert!((along - 1.0).abs() < 1e-12, "axis {axis} direction {k}: {along}");
             }
         }
         assert!((t.at(IVec3::new(3, 2, 2))[1][0] - 1.0).abs() < 1e-12, "straight along the wall is unblocked");

@@ -396,6 +396,30 @@ pub fn sweep(injected: &ShGrid, k: u32, occlusion: Option<SweepOcclusion>) -> Sh
     sweep_along(injected, &sweep_bins(k), None, occlusion)
 }
 
+/// The flux (per `h^2`) a cell of injected SH radiance `l` (one channel) emits into `bin`: the
+/// integral over the bin of the non-negative radiance with the same bands 0 and 1 that is most
+/// like its VPLs' cosine lobes, `alpha` of a clamped cosine lobe `K max(0, d.w)` about the
+/// band-1 direction `d` and `1 - alpha` of a constant, `alpha = |l1| / (ratio l0)` at most 1,
+/// `ratio = (2 / sqrt 3)` the lobe's band 1 over its band 0 and `K = 4 Y0,0 l0` its flux. A cell
+/// of one surface's VPLs (`alpha = 1`) then sends nothing behind it and little along its own
+/// plane, where the two-band reconstruction `l . basis_m` sent a quarter of its strength
+/// along it and negative light behind: that light, read back by the neighbouring cells of the
+/// same surface at a quarter of its strength again, lit a lit floor by its own light, and
+/// brightened a floor beside a lit wall. The lobe's integral over the bin is taken at its mean
+/// direction, `max(0, d . int_bin w dw)`, exact where the bin lies wholly on one side of the
+/// lobe's horizon. Where `l1 = 0` or `l0 <= 0`: `l . basis_m`.
+pub fn emitted_into(l: &Sh4, bin: &SweepBin) -> f64 {
+    let band1 = (l[1] * l[1] + l[2] * l[2] + l[3] * l[3]).sqrt();
+    if l[0] <= 0.0 || band1 == 0.0 {
+        return sh::sh_dot(l, &bin.basis);
+    }
+    let ratio = 2.0 / 3f64.sqrt();
+    let alpha = (band1 / (ratio * l[0])).min(1.0);
+    // d . int_bin w dw: the bin's band-1 basis is SH_C1 times that integral, l1 is |l1| d.
+    let along = (l[1] * bin.basis[1] + l[2] * bin.basis[2] + l[3] * bin.basis[3]) / (sh::SH_C1 * band1);
+    (1.0 - alpha) * l[0] * bin.basis[0] + alpha * 4.0 * sh::SH_C0 * l[0] * along.max(0.0)
+}
+
 /// Whether a cell's own light (its injected volume, `cell`) crosses its first face unoccluded
 /// in `bin`: where the bin lies on the side its injected light faces, `sum_ch L1 . basis1 > 0`
 /// (the band-1 parts). A VPL's surface lies behind it: in those bins the surface's own blocking
@@ -472,7 +496,7 @@ pub fn sweep_along(
                     let own = if own_light_is_unoccluded(&injected.cells[idx], &bin) { 1.0 } else { leaving };
                     for ch in 0..3 {
                         sh::sh_add_scaled(&mut out.cells[idx][ch], &bin.basis, arriving[ch]);
-                        let emitted = sh::sh_dot(&injected.cells[idx][ch], &bin.basis) / bin.projected;
+                        let emitted = emitted_into(&injected.cells[idx][ch], &bin) / bin.projected;
                         next[at][ch] = leaving * arriving[ch] + own * emitted;
                     }
                 }
@@ -481,6 +505,68 @@ pub fn sweep_along(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod emission_tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// One surface's VPLs in a cell: the clamped cosine lobe about `n`, as injection writes it.
+    fn lobe(n: DVec3) -> Sh4 {
+        [sh::LOBE_C0, sh::LOBE_C1 * n.y, sh::LOBE_C1 * n.z, sh::LOBE_C1 * n.x]
+    }
+
+    #[test]
+    fn a_surface_s_light_goes_nowhere_behind_it_and_keeps_its_flux() {
+        let bins = sweep_bins(4);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let mut worst: f64 = 0.0;
+        for i in 0..200 {
+            let n = if i < 6 {
+                [DVec3::X, DVec3::NEG_X, DVec3::Y, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_Z][i]
+            } else {
+                DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+                    .normalize()
+            };
+            let l = lobe(n);
+            let plain: f64 = bins.iter().map(|b| sh::sh_dot(&l, &b.basis)).sum();
+            let ours: f64 = bins.iter().map(|b| emitted_into(&l, b)).sum();
+            for b in &bins {
+                let e = emitted_into(&l, b);
+                assert!(e >= -1e-12, "negative emission {e} into {:?}", b.direction);
+                // A bin well behind the surface gets nothing; the plain reconstruction sent the
+                // bins straight behind it negative light.
+                if b.direction.dot(n) < -0.5 {
+                    assert!(e.abs() < 1e-12, "{e} behind the surface");
+                }
+                if b.direction.dot(n) < -0.9 {
+                    assert!(sh::sh_dot(&l, &b.basis) < 0.0);
+                }
+            }
+            // The flux: exact for the axes (the bins' edges lie on the lobe's horizon), and the
+            // mean direction's rule within 3 % for any normal.
+            let err = (ours / plain - 1.0).abs();
+            if i < 6 {
+                assert!(err < 1e-12, "axis {n}: {ours} against {plain}");
+            }
+            worst = worst.max(err);
+        }
+        println!("largest flux error over 200 normals: {worst:.4}");
+        assert!(worst < 0.03, "{worst}");
+        // Band 1 zero (light from every side): the two-band reconstruction as it was.
+        let flat = [1.0, 0.0, 0.0, 0.0];
+        for b in &bins {
+            assert_eq!(emitted_into(&flat, b), sh::sh_dot(&flat, &b.basis));
+        }
+        // Half a lobe over a constant: half the lobe's share in every bin.
+        let l = lobe(DVec3::Y);
+        let half = [l[0], 0.5 * l[1], 0.5 * l[2], 0.5 * l[3]];
+        for b in &bins {
+            let want = 0.5 * emitted_into(&l, b) + 0.5 * l[0] * b.basis[0];
+            assert!((emitted_into(&half, b) - want).abs() < 1e-12);
+        }
+    }
 }
 
 #[cfg(test)]
