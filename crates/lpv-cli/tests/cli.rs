@@ -99,10 +99,40 @@ fn default_render_writes_four_files_and_shows_colour_bleeding() {
 
     // The ceiling is lit only indirectly, and red light from the sunlit red wall reaches it.
     let pts = ceiling_points(w, h);
+    for (p, d) in pts.iter().zip(&direct) {
+        if let Some(p) = p {
+            assert_eq!(*d, [0.0; 3], "ceiling point {p} receives direct light");
+        }
+    }
+    let (left, right) = ceiling_halves(&pts, &ind);
+    assert!(left.x > 1e-4, "left ceiling indirect {left}");
+    // More red light on the red wall's side, as much as the path tracer puts there (its
+    // reference, the same camera and size: 1.55x the right half's red, red 2.97x green): within
+    // a fifth of both. Measured: 1.36x and 2.87x; 1.76x and 3.54x before the sweep emitted lobes
+    // (docs/technique.md 4d); the propagation's light reached only the left half.
+    let reference = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tools/reference/cornell/indirect.exr");
+    let (rw, rh, ref_ind) = read_exr(&reference);
+    assert_eq!((rw, rh), (w, h));
+    let (ref_left, ref_right) = ceiling_halves(&pts, &ref_ind);
+    let (ratio, ref_ratio) = (left.x / right.x, ref_left.x / ref_right.x);
+    let (tint, ref_tint) = (left.x / left.y, ref_left.x / ref_left.y);
+    println!("ceiling: left over right red {ratio:.3} (reference {ref_ratio:.3}), left red over green {tint:.3} ({ref_tint:.3})");
+    assert!(
+        (ratio / ref_ratio - 1.0).abs() < 0.2,
+        "left half of the ceiling {left} against the right {right}: {ratio:.3}x red, the path tracer {ref_ratio:.3}x"
+    );
+    assert!(
+        (tint / ref_tint - 1.0).abs() < 0.2,
+        "left ceiling light {left}: red {tint:.3}x green, the path tracer {ref_tint:.3}x"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// Mean indirect radiance of the ceiling points left (x < 0) and right of the middle.
+fn ceiling_halves(pts: &[Option<Vec3>], ind: &[[f32; 3]]) -> (Vec3, Vec3) {
     let (mut left, mut right, mut nl, mut nr) = (Vec3::ZERO, Vec3::ZERO, 0, 0);
-    for (p, (c, d)) in pts.iter().zip(ind.iter().zip(&direct)) {
+    for (p, c) in pts.iter().zip(ind) {
         let Some(p) = p else { continue };
-        assert_eq!(*d, [0.0; 3], "ceiling point {p} receives direct light");
         if p.x < 0.0 {
             left += Vec3::from(*c);
             nl += 1;
@@ -112,13 +142,7 @@ fn default_render_writes_four_files_and_shows_colour_bleeding() {
         }
     }
     assert!(nl > 200 && nr > 200, "ceiling pixels: {nl} left, {nr} right");
-    let (left, right) = (left / nl as f32, right / nr as f32);
-    assert!(left.x > 1e-4, "left ceiling indirect {left}");
-    // More red light on the red wall's side (1.96x with the sweep transport, which carries
-    // the bounce light across the whole ceiling; the propagation's reached only the left).
-    assert!(left.x > 1.5 * right.x, "left half of the ceiling {left} is not redder than the right {right}");
-    assert!(left.x > 1.2 * left.y, "left ceiling light {left} is not red-tinted");
-    std::fs::remove_dir_all(&out).ok();
+    (left / nl as f32, right / nr as f32)
 }
 
 /// A failing command: non-zero exit, one line on stderr that names the problem, no panic,

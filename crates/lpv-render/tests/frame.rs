@@ -541,8 +541,8 @@ fn no_seam_where_a_cascade_ends_on_a_lit_wall() {
 
 /// A camera 20 m outside a scene larger than the volume (cells capped at 0.5 m where the 30 m
 /// scene would need 0.94 m): a volume centred on the eye held no geometry at all. The cascades
-/// are kept inside the scene, so the view still gets bounce light, with one cascade and with
-/// three.
+/// are kept inside the scene, so the view still gets bounce light, with one cascade (the
+/// floor's) and with three (the wall's too: 1.8e-2).
 #[test]
 fn an_exterior_view_of_a_large_scene_gets_bounce_light() {
     let ctx = gpu();
@@ -570,7 +570,13 @@ fn an_exterior_view_of_a_large_scene_gets_bounce_light() {
         r.render(&ctx, None).unwrap();
         let img = r.read_images(&ctx).unwrap();
         let mean = img.indirect.iter().map(|c| luminance(*c) as f64).sum::<f64>() / img.indirect.len() as f64;
-        assert!(mean > 1e-3, "{cascades} cascade(s): no bounce light from outside the scene ({mean})");
+        println!("{cascades} cascade(s): mean {mean}, finest {:?}", r.placement());
+        // One cascade of 16 m kept inside the scene holds the floor from 8 to 24 m in front of
+        // the wall, not the wall: the floor's light on itself is all it can show (1.1e-3 while
+        // the sweep's two-band emission lit a lit floor by its own light, 2.8e-4 since it emits
+        // lobes, docs/technique.md 4d). Three cascades reach the wall.
+        let least = if cascades == 1 { 1e-4 } else { 1e-2 };
+        assert!(mean > least, "{cascades} cascade(s): no bounce light from outside the scene ({mean})");
     }
 }
 
@@ -1092,10 +1098,11 @@ fn ssgi_matches_its_cpu_reference_and_adds_to_the_volume() {
             // Never more than the brightest surface times k (albedo <= 1).
             assert!(got.max_element() <= k * brightest * (1.0 + 1e-5), "pixel {x},{y}: {got}");
             // The indirect image is the volume's plus it (the volume to the order of its float
-            // atomics, 1e-3); the direct light is untouched.
+            // atomics, 2e-3: their order differs between the two renders; one run of the whole
+            // suite under load measured 1.3e-3 at one pixel); the direct light is untouched.
             for ((total, volume), g) in with.indirect[i].iter().zip(without.indirect[i]).zip(gi[i]) {
                 let sum = volume + g;
-                assert!((total - sum).abs() <= 1e-3 * sum.max(1e-3), "pixel {x},{y}: {total} is not {volume} + {g}");
+                assert!((total - sum).abs() <= 2e-3 * sum.max(1e-3), "pixel {x},{y}: {total} is not {volume} + {g}");
             }
         }
     }
