@@ -1795,7 +1795,7 @@ mod budget_tests {
         assert_eq!(s.direction, [0.0, -1.0, 0.0]);
         let p = small_light(&point("p", 3.0)).unwrap();
         assert!(!p.is_spot() && p.is_cacheable());
-        assert_eq!(p.falloff(-1.0), 1.0);
+        assert_eq!(views::spot_falloff(-1.0, p.cos_inner, p.cos_outer), 1.0);
         assert!(small_light(&Light::Directional { name: "sun".into(), direction: Vec3::NEG_Y, irradiance: Vec3::ONE })
             .is_none());
     }

@@ -96,7 +96,7 @@ fn fs(in: VsOut) -> @location(0) vec4<f32> {
     let w = to_light * inverseSqrt(d2);
     let n = normalize(textureLoad(normal, px, 0).xyz);
     let cos_theta = dot(n, w);
-    // glTF's spot falloff (lpv::CachedLight::falloff), of the direction of travel -w.
+    // glTF's spot falloff (lpv_render::views::spot_falloff), of the direction of travel -w.
     let f = clamp((dot(-w, l.direction) - l.cos_outer) / max(l.cos_inner - l.cos_outer, 0.001), 0.0, 1.0);
     if t >= 1.0 || cos_theta <= 0.0 || f == 0.0 {
         discard;

@@ -33,8 +33,7 @@ pub struct CachedLight {
 }
 
 /// The cone cosines of a point light: below every direction's cosine, so that glTF's spot
-/// falloff `clamp((cos - cos_outer) / max(cos_inner - cos_outer, 0.001), 0, 1)^2` is 1 in every
-/// direction.
+/// falloff (`lpv_render::views::spot_falloff`) is 1 in every direction.
 pub const POINT_CONE: f32 = -2.0;
 
 /// The largest range, in cells of the finest volume, of a light that can be cached.
@@ -77,13 +76,6 @@ impl CachedLight {
     /// Whether this is a spot light (its cone narrower than the whole sphere).
     pub fn is_spot(&self) -> bool {
         self.cos_outer > POINT_CONE
-    }
-
-    /// glTF's spot falloff in a direction of travel whose cosine to the axis is `cos`: 1 for a
-    /// point light.
-    pub fn falloff(&self, cos: f32) -> f32 {
-        let t = ((cos - self.cos_outer) / (self.cos_inner - self.cos_outer).max(0.001)).clamp(0.0, 1.0);
-        t * t
     }
 
     /// Finite position, finite non-negative intensity, a positive range (finite or infinite),
