@@ -41,6 +41,15 @@ fn direct_light_has_physical_units() {
     assert!(img.direct.iter().all(|p| p.iter().all(|v| v.is_finite() && *v >= 0.0)));
 }
 
+/// The sRGB transfer function final.png is written with.
+fn srgb(c: f32) -> f32 {
+    if c <= 0.0031308 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
 #[test]
 fn composite_matches_cpu_tone_mapping() {
     let ctx = gpu();
@@ -50,13 +59,6 @@ fn composite_matches_cpu_tone_mapping() {
     r.set_exposure(exposure);
     r.render(&ctx, None).unwrap();
     let img = r.read_images(&ctx).unwrap();
-    let srgb = |c: f32| {
-        if c <= 0.0031308 {
-            12.92 * c
-        } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        }
-    };
     let mut worst = 0i32;
     let mut saturated = 0;
     for (i, (d, ind)) in img.direct.iter().zip(&img.indirect).enumerate() {
@@ -1071,6 +1073,11 @@ fn ssgi_matches_its_cpu_reference_and_adds_to_the_volume() {
     // Three quarters of a cell: k = 1/4, about four pixels at this size.
     let settings = RenderSettings { ssgi: true, ssgi_radius_cells: 0.75, ..plain };
     let mut r = Renderer::new(&ctx, &scene, &settings).unwrap();
+    // An exposure that puts the mean pixel at mid grey, so that final.png shows the SSGI.
+    let mean = without.direct.iter().zip(&without.indirect).map(|(d, i)| luminance(*d) + luminance(*i)).sum::<f32>()
+        / (w * h) as f32;
+    let exposure = 0.18 / mean;
+    r.set_exposure(exposure);
     r.render(&ctx, None).unwrap();
     assert!(r.last_frame_passes().contains(&Renderer::SSGI_PASS));
     let gi = r.read_ssgi(&ctx).unwrap().expect("SSGI is on");
@@ -1084,7 +1091,8 @@ fn ssgi_matches_its_cpu_reference_and_adds_to_the_volume() {
     let brightest = with.direct.iter().flatten().fold(0.0f32, |m, &v| m.max(v)) as f64;
     // One direction's worth: what a ray that hits on one side and misses on the other adds.
     let one = k * brightest / params.directions as f64;
-    let (mut exact, mut lit) = (0, 0);
+    let brightest_indirect = without.indirect.iter().flatten().fold(0.0f32, |m, &v| m.max(v));
+    let (mut exact, mut lit, mut volume_error) = (0, 0, 0.0f64);
     for y in 0..h {
         for x in 0..w {
             let i = (y * w + x) as usize;
@@ -1097,15 +1105,38 @@ fn ssgi_matches_its_cpu_reference_and_adds_to_the_volume() {
             lit += (want.max_element() > 0.0) as usize;
             // Never more than the brightest surface times k (albedo <= 1).
             assert!(got.max_element() <= k * brightest * (1.0 + 1e-5), "pixel {x},{y}: {got}");
-            // The indirect image is the volume's plus it (the volume to the order of its float
-            // atomics, 2e-3: their order differs between the two renders; one run of the whole
-            // suite under load measured 1.3e-3 at one pixel); the direct light is untouched.
-            for ((total, volume), g) in with.indirect[i].iter().zip(without.indirect[i]).zip(gi[i]) {
-                let sum = volume + g;
-                assert!((total - sum).abs() <= 2e-3 * sum.max(1e-3), "pixel {x},{y}: {total} is not {volume} + {g}");
+            // The volume's own light is the same with SSGI on. The two renders' volumes differ
+            // by the order of their float atomics, which the sweep's per-cell decisions can carry
+            // to a pixel: that error scales with the volume's largest values (as injection's
+            // tolerance does in gpu_vs_cpu.rs), not with the pixel's own. CI measured 9.6e-5 at a
+            // pixel of 0.0386, 2e-4 of this image's brightest.
+            for ((total, g), old) in with.indirect[i].iter().zip(gi[i]).zip(without.indirect[i]) {
+                let volume = total - g;
+                let d = (volume - old).abs();
+                assert!(d <= 1e-3 * brightest_indirect, "pixel {x},{y}: volume {volume}, without SSGI {old}");
+                volume_error += d as f64;
             }
         }
     }
+    // Order noise is rare and small: summed over the image it is far below a lost or doubled
+    // term of the volume.
+    let volume_light: f64 = without.indirect.iter().flatten().map(|&v| v as f64).sum();
+    assert!(volume_error <= 1e-4 * volume_light, "SSGI changed the volume's light by {volume_error} of {volume_light}");
+    // The GPU composite adds it: final.png is the tone curve of direct + volume + SSGI.
+    let (mut worst, mut moved) = (0i32, 0usize);
+    for (i, ((d, ind), g)) in with.direct.iter().zip(&with.indirect).zip(&gi).enumerate() {
+        let tone = |ind: [f32; 3]| {
+            aces_fitted([0, 1, 2].map(|c| (d[c] + ind[c]) * exposure)).map(|v| (srgb(v) * 255.0).round() as i32)
+        };
+        let want = tone(*ind);
+        let volume_only = tone([0, 1, 2].map(|c| ind[c] - g[c]));
+        for (got, want) in with.final_rgba8[4 * i..4 * i + 3].iter().zip(want) {
+            worst = worst.max((*got as i32 - want).abs());
+        }
+        moved += want.iter().zip(volume_only).any(|(a, b)| (a - b).abs() >= 3) as usize;
+    }
+    assert!(worst <= 1, "final.png differs from the tone curve of direct + volume + SSGI by {worst}/255");
+    assert!(moved > (w * h) as usize / 200, "SSGI moves only {moved} pixels of final.png: the test checks little");
     let n = (w * h) as usize;
     assert!(exact >= n * 98 / 100, "only {exact} of {n} pixels agree");
     assert!(lit > n / 100, "only {lit} of {n} pixels gather any light: the test checks little");
