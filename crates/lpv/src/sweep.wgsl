@@ -66,6 +66,72 @@ fn emitted_into(l: vec4<f32>, band1: f32, basis: vec4<f32>) -> f32 {
     return (1.0 - alpha) * l.x * basis.x + alpha * 4.0 * SH_C0 * l.x * max(along, 0.0);
 }
 
+// reference::sweep::face_direction.
+fn face_direction(axis: u32, s: f32, c: vec2<f32>) -> vec3<f32> {
+    var w = vec3<f32>(0.0);
+    w[axis] = s;
+    w[(axis + 1u) % 3u] = c.x;
+    w[(axis + 2u) % 3u] = c.y;
+    return normalize(w);
+}
+
+// reference::sweep::triangle_solid_angle.
+fn triangle_solid_angle(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
+    return 2.0 * atan2(abs(dot(a, cross(b, c))), 1.0 + dot(a, b) + dot(b, c) + dot(c, a));
+}
+
+// The solid angle of a convex polygon of m corners on the face (axis, s), by a fan.
+fn polygon_solid_angle(axis: u32, s: f32, p: array<vec2<f32>, 5>, m: u32) -> f32 {
+    var total = 0.0;
+    let d0 = face_direction(axis, s, p[0]);
+    for (var i = 1u; i + 1u < m; i++) {
+        total += triangle_solid_angle(d0, face_direction(axis, s, p[i]), face_direction(axis, s, p[i + 1u]));
+    }
+    return total;
+}
+
+// reference::sweep::unoccluded_share: the part of the bin (square b of the face (axis, s)),
+// by solid angle, where n . w > 0 (world xyz); the square clipped to that side of the line the
+// plane n . w = 0 draws across it.
+fn unoccluded_share(axis: u32, s: f32, b: u32, n: vec3<f32>) -> f32 {
+    if all(n == vec3<f32>(0.0)) {
+        return 0.5;
+    }
+    let k = f32(K);
+    let lo = vec2<f32>(f32(b % K), f32(b / K)) * 2.0 / k - 1.0;
+    let hi = lo + 2.0 / k;
+    var square = array<vec2<f32>, 5>(lo, vec2<f32>(hi.x, lo.y), hi, vec2<f32>(lo.x, hi.y), lo);
+    let g = vec3<f32>(n[axis] * s, n[(axis + 1u) % 3u], n[(axis + 2u) % 3u]);
+    // Most bins lie wholly on one side: their corners say so.
+    let f = g.x + g.y * vec4<f32>(lo.x, hi.x, hi.x, lo.x) + g.z * vec4<f32>(lo.y, lo.y, hi.y, hi.y);
+    if all(f > vec4<f32>(0.0)) {
+        return 1.0;
+    }
+    if all(f <= vec4<f32>(0.0)) {
+        return 0.0;
+    }
+    var clipped = array<vec2<f32>, 5>();
+    var m = 0u;
+    for (var i = 0u; i < 4u; i++) {
+        let a = square[i];
+        let c = square[i + 1u];
+        let fa = g.x + g.y * a.x + g.z * a.y;
+        let fc = g.x + g.y * c.x + g.z * c.y;
+        if fa > 0.0 {
+            clipped[m] = a;
+            m++;
+        }
+        if (fa > 0.0) != (fc > 0.0) {
+            clipped[m] = a + (c - a) * (fa / (fa - fc));
+            m++;
+        }
+    }
+    if m < 3u {
+        return 0.0;
+    }
+    return min(polygon_solid_angle(axis, s, clipped, m) / polygon_solid_angle(axis, s, square, 4u), 1.0);
+}
+
 @group(0) @binding(0) var<storage, read> params: SweepParams;
 @group(0) @binding(1) var<storage, read> slice_step: SweepStep;
 // [channel][cell] f32 SH: the injected volume, and the sum the sweep adds to.
@@ -230,11 +296,12 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             }
             let emitted = vec3<f32>(emitted_into(inj_r, band1.x, bin.basis), emitted_into(inj_g, band1.y, bin.basis),
                 emitted_into(inj_b, band1.z, bin.basis)) * bin.inv_projected;
-            // The cell's own light crosses its first face unoccluded in the bins its injected
-            // light faces (its surfaces lie behind it); the others cross it like what arrived
-            // (reference::sweep::own_light_is_unoccluded).
-            let facing = dot((inj_r + inj_g + inj_b).yzw, bin.basis.yzw) > 0.0;
-            next[base + id.x + (n + 2u) * id.y] = vec4<f32>(leaving * arriving + select(leaving, 1.0, facing) * emitted, 0.0);
+            // The cell's own light crosses its first face unoccluded in the part of the bin its
+            // injected light faces (its surfaces lie behind it); the rest crosses it like what
+            // arrived (reference::sweep::own_light_unoccluded_share).
+            let band1_sum = (inj_r + inj_g + inj_b).yzw;
+            let share = unoccluded_share(axis, 1.0 - 2.0 * f32(side), b, vec3<f32>(band1_sum.z, band1_sum.x, band1_sum.y));
+            next[base + id.x + (n + 2u) * id.y] = vec4<f32>(leaving * arriving + (share + (1.0 - share) * leaving) * emitted, 0.0);
         }
         if !inside {
             continue;

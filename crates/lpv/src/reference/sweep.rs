@@ -389,7 +389,7 @@ fn arriving(
 /// reaches it in every bin. Each bin's light starts at its source cells, `L . basis_m /
 /// projected_m`, and is carried from slice to slice; the face it crosses leaving a cell along
 /// the bin's axis multiplies what arrived there (the light emitted in a cell crosses its first
-/// face unoccluded in the bins it faces, [`own_light_is_unoccluded`]), and the faces
+/// face unoccluded in the part of each bin it faces, [`own_light_unoccluded_share`]), and the faces
 /// it crosses sideways into the next slice's cell multiply what moved across. A cell counts
 /// what arrives, not what it emits.
 pub fn sweep(injected: &ShGrid, k: u32, occlusion: Option<SweepOcclusion>) -> ShGrid {
@@ -420,16 +420,68 @@ pub fn emitted_into(l: &Sh4, bin: &SweepBin) -> f64 {
     (1.0 - alpha) * l[0] * bin.basis[0] + alpha * 4.0 * sh::SH_C0 * l[0] * along.max(0.0)
 }
 
-/// Whether a cell's own light (its injected volume, `cell`) crosses its first face unoccluded
-/// in `bin`: where the bin lies on the side its injected light faces, `sum_ch L1 . basis1 > 0`
-/// (the band-1 parts). A VPL's surface lies behind it: in those bins the surface's own blocking
-/// of the cell's faces (the geometry volume rounds a surface to the nearest face, and blocks
-/// the side faces of the cells beside it) would stop its own light. In the others the surface
-/// is in the way: a lit roof's light, whose two-band lobe stays positive to 120 degrees from
-/// its normal, would otherwise cross the roof through the face it lies on into the room below
-/// wherever its VPLs land in the cell above that face.
-pub fn own_light_is_unoccluded(cell: &[Sh4; 3], bin: &SweepBin) -> bool {
-    (1..4).map(|i| (cell[0][i] + cell[1][i] + cell[2][i]) * bin.basis[i]).sum::<f64>() > 0.0
+/// The share of a cell's own light (its injected volume, `cell`) that crosses its first face
+/// unoccluded in `bin`: the part of the bin on the side its injected light faces, `n . w > 0`
+/// with `n` the direction of the band-1 parts summed over the channels. A VPL's surface lies
+/// behind it: on that side the surface's own blocking of the cell's faces (the geometry volume
+/// rounds a surface to the nearest face, and blocks the side faces of the cells beside it) would
+/// stop its own light. On the other side the surface is in the way: a lit roof's light, whose
+/// two-band lobe stays positive to 120 degrees from its normal, would otherwise cross the roof
+/// through the face it lies on into the room below wherever its VPLs land in the cell above
+/// that face.
+///
+/// The share is exact: the plane `n . w = 0` is a great circle, a straight line across the bin's
+/// square on its cube face (the gnomonic image of the sphere); the square is clipped to the
+/// side `n` faces and the solid angle of what is left, a spherical polygon, is summed over a fan
+/// of triangles, each `2 atan2(|a . (b x c)|, 1 + a . b + b . c + c . a)` (Van Oosterom and
+/// Strackee), over the whole square's. It is continuous in the cell's light, so the rounding of
+/// the injection's float atomics, or a surface moving within its cell, moves it by as little (a
+/// test of `n . d > 0` at the bin's mean direction flipped a whole bin's own light). An
+/// axis-aligned surface's horizon lies on the bins' edges: all or nothing, as before. 1/2 where
+/// the band-1 parts cancel.
+pub fn own_light_unoccluded_share(cell: &[Sh4; 3], bin: &SweepBin, k: u32) -> f64 {
+    let n = DVec3::new(
+        cell[0][3] + cell[1][3] + cell[2][3],
+        cell[0][1] + cell[1][1] + cell[2][1],
+        cell[0][2] + cell[1][2] + cell[2][2],
+    );
+    unoccluded_share(bin, k, n)
+}
+
+/// The part of `bin` (of a set with `k` bins a face side), by solid angle, where `n . w > 0`
+/// (1/2 for `n = 0`): [`own_light_unoccluded_share`].
+pub fn unoccluded_share(bin: &SweepBin, k: u32, n: DVec3) -> f64 {
+    if n == DVec3::ZERO {
+        return 0.5;
+    }
+    let edge = |i: u32| -1.0 + 2.0 * i as f64 / k as f64;
+    let (u0, u1, v0, v1) = (edge(bin.p), edge(bin.p + 1), edge(bin.q), edge(bin.q + 1));
+    let square = [DVec2::new(u0, v0), DVec2::new(u1, v0), DVec2::new(u1, v1), DVec2::new(u0, v1)];
+    // n . (sign e_a + u e_a+1 + v e_a+2), linear in (u, v).
+    let f = |c: DVec2| n[bin.axis] * bin.sign as f64 + n[(bin.axis + 1) % 3] * c.x + n[(bin.axis + 2) % 3] * c.y;
+    let mut clipped = Vec::with_capacity(5);
+    for i in 0..4 {
+        let (a, b) = (square[i], square[(i + 1) % 4]);
+        let (fa, fb) = (f(a), f(b));
+        if fa > 0.0 {
+            clipped.push(a);
+        }
+        if (fa > 0.0) != (fb > 0.0) {
+            clipped.push(a + (b - a) * (fa / (fa - fb)));
+        }
+    }
+    let solid_angle = |polygon: &[DVec2]| {
+        let d: Vec<DVec3> = polygon.iter().map(|c| face_direction(bin.axis, bin.sign, c.x, c.y)).collect();
+        (1..d.len().saturating_sub(1)).map(|i| triangle_solid_angle(d[0], d[i], d[i + 1])).sum::<f64>()
+    };
+    // At most 1: a square clipped along its own edge is the same square, begun at another vertex.
+    (solid_angle(&clipped) / solid_angle(&square)).min(1.0)
+}
+
+/// The solid angle of the spherical triangle of unit vectors `a, b, c` (Van Oosterom and
+/// Strackee 1983).
+pub fn triangle_solid_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    2.0 * a.dot(b.cross(c)).abs().atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
 }
 
 /// `k^2` of a list of `6 k^2` bins.
@@ -468,6 +520,7 @@ pub fn sweep_along(
     occlusion: Option<SweepOcclusion>,
 ) -> ShGrid {
     let n = injected.resolution as i32;
+    let k = (bin_count_per_face(bins.len()) as f64).sqrt().round() as u32;
     let mut out = injected.clone();
     // Each slice with a border of one cell (-1 to n across): light the dither moves out across
     // the volume's sides comes back; the border is carried like the slice, receives nothing and
@@ -493,7 +546,8 @@ pub fn sweep_along(
                         continue;
                     };
                     let leaving = occlusion.map_or(1.0, |o| o.bins.leaving(c, &bin));
-                    let own = if own_light_is_unoccluded(&injected.cells[idx], &bin) { 1.0 } else { leaving };
+                    let share = own_light_unoccluded_share(&injected.cells[idx], &bin, k);
+                    let own = share + (1.0 - share) * leaving;
                     for ch in 0..3 {
                         sh::sh_add_scaled(&mut out.cells[idx][ch], &bin.basis, arriving[ch]);
                         let emitted = emitted_into(&injected.cells[idx][ch], &bin) / bin.projected;
@@ -511,10 +565,86 @@ pub fn sweep_along(
 mod emission_tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+    use std::f64::consts::TAU;
 
     /// One surface's VPLs in a cell: the clamped cosine lobe about `n`, as injection writes it.
     fn lobe(n: DVec3) -> Sh4 {
         [sh::LOBE_C0, sh::LOBE_C1 * n.y, sh::LOBE_C1 * n.z, sh::LOBE_C1 * n.x]
+    }
+
+    /// The part of `bin` (the square `p, q` of its face, `k` a side) with `n . w > 0`, by a
+    /// 128 x 128 midpoint rule over the square weighted by solid angle.
+    fn share_by_quadrature(bin: &SweepBin, k: u32, n: DVec3) -> f64 {
+        let g = 128;
+        let (mut inside, mut all) = (0.0, 0.0);
+        for a in 0..g {
+            for b in 0..g {
+                let u = -1.0 + 2.0 * (bin.p as f64 + (a as f64 + 0.5) / g as f64) / k as f64;
+                let v = -1.0 + 2.0 * (bin.q as f64 + (b as f64 + 0.5) / g as f64) / k as f64;
+                let r2 = 1.0 + u * u + v * v;
+                let dw = 1.0 / (r2 * r2.sqrt());
+                all += dw;
+                if face_direction(bin.axis, bin.sign, u, v).dot(n) > 0.0 {
+                    inside += dw;
+                }
+            }
+        }
+        inside / all
+    }
+
+    #[test]
+    fn a_cell_s_own_light_passes_in_the_part_of_each_bin_it_faces() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        for k in [2, 4, 6] {
+            let bins = sweep_bins(k);
+            let (mut worst, mut step_worst, mut between): (f64, f64, usize) = (0.0, 0.0, 0);
+            for b in &bins {
+                assert_eq!(unoccluded_share(b, k, b.direction), 1.0);
+                assert_eq!(unoccluded_share(b, k, -b.direction), 0.0);
+                assert_eq!(unoccluded_share(b, k, DVec3::ZERO), 0.5);
+                // An axis-aligned surface's horizon runs along the bins' edges: all or nothing.
+                for axis in [DVec3::X, DVec3::Y, DVec3::Z, DVec3::NEG_X, DVec3::NEG_Y, DVec3::NEG_Z] {
+                    let share = unoccluded_share(b, k, axis);
+                    let want = (b.direction.dot(axis) > 0.0) as u8 as f64;
+                    assert!((share - want).abs() < 1e-12, "bin {:?}, normal {axis}: {share}", b.direction);
+                }
+                let side = b.direction.any_orthonormal_vector();
+                for _ in 0..8 {
+                    // Normals near the bin's horizon, where the share is between 0 and 1.
+                    let tilt = rng.random_range(-0.4..0.4);
+                    let n =
+                        (side + tilt * b.direction).normalize().rotate_axis(b.direction, rng.random_range(0.0..TAU));
+                    let ours = unoccluded_share(b, k, n);
+                    let exact = share_by_quadrature(b, k, n);
+                    // The other side gets the rest.
+                    assert!((unoccluded_share(b, k, -n) + ours - 1.0).abs() < 1e-9);
+                    worst = worst.max((ours - exact).abs());
+                    step_worst = step_worst.max(((n.dot(b.direction) > 0.0) as u8 as f64 - exact).abs());
+                    between += (ours > 0.05 && ours < 0.95) as usize;
+                }
+                // From the cell's SH, as the sweep calls it: the channels' band-1 parts summed.
+                let n = DVec3::new(0.3, -0.8, 0.5).normalize();
+                let cell = [[1.0, 0.2 * n.y, 0.2 * n.z, 0.2 * n.x], [0.5, 0.1 * n.y, 0.1 * n.z, 0.1 * n.x], [0.0; 4]];
+                assert!((own_light_unoccluded_share(&cell, b, k) - unoccluded_share(b, k, n)).abs() < 1e-12);
+            }
+            println!("k = {k}: largest difference from a 128^2 quadrature {worst:.4}; a step at the mean direction: {step_worst:.3}");
+            // The quadrature's own error: a step across 128 samples a side, 1/128 at most.
+            assert!(worst < 1.0 / 128.0, "k = {k}: {worst}");
+            assert!(step_worst > 0.4 && between > bins.len() * 2, "the normals test little: {step_worst}, {between}");
+        }
+        // Continuous: a normal turning through a bin's horizon moves the share in small steps.
+        let bins = sweep_bins(4);
+        let b = &bins[5];
+        let side = b.direction.any_orthonormal_vector();
+        let mut last = unoccluded_share(b, 4, side - 0.5 * b.direction);
+        assert_eq!(last, 0.0);
+        for i in 1..=1000 {
+            let n = side + (-0.5 + i as f64 / 1000.0) * b.direction;
+            let share = unoccluded_share(b, 4, n);
+            assert!(share >= last && share - last < 0.01, "{last} -> {share}");
+            last = share;
+        }
+        assert_eq!(last, 1.0);
     }
 
     #[test]
