@@ -16,6 +16,18 @@ pub(crate) struct BinUniform {
     pub slot: u32,
 }
 
+/// Where a bin's square lies (WGSL `struct BinShape`), for `reference::unoccluded_share`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct BinShape {
+    /// The unit direction of the square's centre and the sine of the largest angle from it to a
+    /// corner (rounded up by 1e-5): a plane with `n . centre >= sine` has the whole square on
+    /// its side, so the share is 0 or 1 without the square's formula.
+    pub cone: [f32; 4],
+    /// The square on its cube face: `u0, u1, v0, v1` ([`reference::bin_square`]).
+    pub square: [f32; 4],
+}
+
 const MAX_BINS: usize = 6 * (MAX_BINS_PER_SIDE * MAX_BINS_PER_SIDE) as usize;
 
 #[repr(C)]
@@ -25,6 +37,7 @@ pub(crate) struct SweepUniforms {
     /// `x`: the frame's phase of the carry's dither ([`reference::dither`]).
     pub phase: [u32; 4],
     pub bins: [BinUniform; MAX_BINS],
+    pub shapes: [BinShape; MAX_BINS],
 }
 
 #[repr(C)]
@@ -61,6 +74,24 @@ fn table_of(k: u32, bins: Vec<reference::SweepBin>) -> [BinUniform; MAX_BINS] {
             shift: [b.shift.x as f32, b.shift.y as f32],
             inv_projected: (1.0 / b.projected) as f32,
             slot: reference::transmittance_slot(&b, k),
+        };
+    }
+    out
+}
+
+/// The squares of the `6 k^2` bins ([`BinShape`]), in [`bin_table`]'s order (the jitter moves
+/// a bin's direction within its square, not the square).
+pub(crate) fn shape_table(k: u32) -> [BinShape; MAX_BINS] {
+    let mut out = [BinShape::default(); MAX_BINS];
+    for (o, b) in out.iter_mut().zip(reference::sweep_bins(k)) {
+        let (u0, u1, v0, v1) = reference::bin_square(&b, k);
+        let corners =
+            [(u0, v0), (u1, v0), (u1, v1), (u0, v1)].map(|(u, v)| reference::face_direction(b.axis, b.sign, u, v));
+        let centre = reference::face_direction(b.axis, b.sign, 0.5 * (u0 + u1), 0.5 * (v0 + v1));
+        let sine = corners.iter().map(|w| centre.cross(*w).length()).fold(0.0, f64::max);
+        *o = BinShape {
+            cone: [centre.x as f32, centre.y as f32, centre.z as f32, (sine * (1.0 + 1e-5)) as f32],
+            square: [u0 as f32, u1 as f32, v0 as f32, v1 as f32],
         };
     }
     out
@@ -256,7 +287,12 @@ impl Sweep {
             let grid: GridUniform = bytemuck::Zeroable::zeroed();
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("lpv.sweep.params"),
-                contents: bytemuck::bytes_of(&SweepUniforms { grid, phase: [0; 4], bins: bin_table(k) }),
+                contents: bytemuck::bytes_of(&SweepUniforms {
+                    grid,
+                    phase: [0; 4],
+                    bins: bin_table(k),
+                    shapes: shape_table(k),
+                }),
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             })
         };
@@ -385,7 +421,10 @@ impl Sweep {
             .expect("the sweep's temporal state is never poisoned: nothing panics holding it");
         let bins = self.tables[(t.frame % reference::JITTER_PERIOD) as usize];
         let phase = [reference::dither_phase(t.frame), 0, 0, 0];
-        queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&SweepUniforms { grid, phase, bins }));
+        // The bins' shapes do not move with the jitter: written once, in new.
+        queue.write_buffer(&self.params, std::mem::offset_of!(SweepUniforms, grid) as u64, bytemuck::bytes_of(&grid));
+        queue.write_buffer(&self.params, std::mem::offset_of!(SweepUniforms, phase) as u64, bytemuck::bytes_of(&phase));
+        queue.write_buffer(&self.params, std::mem::offset_of!(SweepUniforms, bins) as u64, bytemuck::bytes_of(&bins));
         // Where this volume's cells lie in the previous one's; another cell size, or a first
         // frame, has no history to read.
         let offset = match t.previous {
@@ -484,12 +523,19 @@ mod tests {
         );
         util::assert_wgsl_layout(
             &source,
+            "BinShape",
+            std::mem::size_of::<BinShape>(),
+            &[("cone", offset_of!(BinShape, cone)), ("square", offset_of!(BinShape, square))],
+        );
+        util::assert_wgsl_layout(
+            &source,
             "SweepParams",
             std::mem::size_of::<SweepUniforms>(),
             &[
                 ("grid", offset_of!(SweepUniforms, grid)),
                 ("phase", offset_of!(SweepUniforms, phase)),
                 ("bins", offset_of!(SweepUniforms, bins)),
+                ("shapes", offset_of!(SweepUniforms, shapes)),
             ],
         );
         assert!(source.contains(&format!("bins: array<Bin, {MAX_BINS}>")));

@@ -30,13 +30,20 @@ struct Bin {
     slot: u32,
 }
 
-// 6 faces of at most 6 x 6 bins (reference::sweep::MAX_BINS_PER_SIDE).
+// Where a bin's square lies (sweep.rs BinShape): the unit direction of its centre and the sine
+// of the largest angle from it to a corner; u0, u1, v0, v1 on its cube face.
+struct BinShape {
+    cone: vec4<f32>,
+    square: vec4<f32>,
+}
+
 struct SweepParams {
     grid: Grid,
     // x: this frame's phase of the dither (reference::sweep::dither), added to the slice step
     // and the bin's index.
     phase: vec4<u32>,
     bins: array<Bin, 216>,
+    shapes: array<BinShape, 216>,
 }
 
 // The resolve's blend (reference::sweep::temporal_blend): the previous volume is read at each
@@ -64,72 +71,6 @@ fn emitted_into(l: vec4<f32>, band1: f32, basis: vec4<f32>) -> f32 {
     let alpha = min(band1 / (1.1547005383792515 * l.x), 1.0);
     let along = dot(l.yzw, basis.yzw) / (SH_C1 * band1);
     return (1.0 - alpha) * l.x * basis.x + alpha * 4.0 * SH_C0 * l.x * max(along, 0.0);
-}
-
-// reference::sweep::face_direction.
-fn face_direction(axis: u32, s: f32, c: vec2<f32>) -> vec3<f32> {
-    var w = vec3<f32>(0.0);
-    w[axis] = s;
-    w[(axis + 1u) % 3u] = c.x;
-    w[(axis + 2u) % 3u] = c.y;
-    return normalize(w);
-}
-
-// reference::sweep::triangle_solid_angle.
-fn triangle_solid_angle(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
-    return 2.0 * atan2(abs(dot(a, cross(b, c))), 1.0 + dot(a, b) + dot(b, c) + dot(c, a));
-}
-
-// The solid angle of a convex polygon of m corners on the face (axis, s), by a fan.
-fn polygon_solid_angle(axis: u32, s: f32, p: array<vec2<f32>, 5>, m: u32) -> f32 {
-    var total = 0.0;
-    let d0 = face_direction(axis, s, p[0]);
-    for (var i = 1u; i + 1u < m; i++) {
-        total += triangle_solid_angle(d0, face_direction(axis, s, p[i]), face_direction(axis, s, p[i + 1u]));
-    }
-    return total;
-}
-
-// reference::sweep::unoccluded_share: the part of the bin (square b of the face (axis, s)),
-// by solid angle, where n . w > 0 (world xyz); the square clipped to that side of the line the
-// plane n . w = 0 draws across it.
-fn unoccluded_share(axis: u32, s: f32, b: u32, n: vec3<f32>) -> f32 {
-    if all(n == vec3<f32>(0.0)) {
-        return 0.5;
-    }
-    let k = f32(K);
-    let lo = vec2<f32>(f32(b % K), f32(b / K)) * 2.0 / k - 1.0;
-    let hi = lo + 2.0 / k;
-    var square = array<vec2<f32>, 5>(lo, vec2<f32>(hi.x, lo.y), hi, vec2<f32>(lo.x, hi.y), lo);
-    let g = vec3<f32>(n[axis] * s, n[(axis + 1u) % 3u], n[(axis + 2u) % 3u]);
-    // Most bins lie wholly on one side: their corners say so.
-    let f = g.x + g.y * vec4<f32>(lo.x, hi.x, hi.x, lo.x) + g.z * vec4<f32>(lo.y, lo.y, hi.y, hi.y);
-    if all(f > vec4<f32>(0.0)) {
-        return 1.0;
-    }
-    if all(f <= vec4<f32>(0.0)) {
-        return 0.0;
-    }
-    var clipped = array<vec2<f32>, 5>();
-    var m = 0u;
-    for (var i = 0u; i < 4u; i++) {
-        let a = square[i];
-        let c = square[i + 1u];
-        let fa = g.x + g.y * a.x + g.z * a.y;
-        let fc = g.x + g.y * c.x + g.z * c.y;
-        if fa > 0.0 {
-            clipped[m] = a;
-            m++;
-        }
-        if (fa > 0.0) != (fc > 0.0) {
-            clipped[m] = a + (c - a) * (fa / (fa - fc));
-            m++;
-        }
-    }
-    if m < 3u {
-        return 0.0;
-    }
-    return min(polygon_solid_angle(axis, s, clipped, m) / polygon_solid_angle(axis, s, square, 4u), 1.0);
 }
 
 @group(0) @binding(0) var<storage, read> params: SweepParams;
@@ -221,6 +162,45 @@ fn state_at(base: u32, x: i32, y: i32) -> vec3<f32> {
     return previous[base + u32((x + 1) + (n + 2) * (y + 1))].xyz;
 }
 
+// reference::sweep::square_share: the area of {(s, t) in [0, 1]^2 : a + b s + c t > 0}.
+fn square_share(a0: f32, b0: f32, c0: f32) -> f32 {
+    let a = a0 + min(b0, 0.0) + min(c0, 0.0);
+    let b = max(abs(b0), abs(c0));
+    let c = min(abs(b0), abs(c0));
+    if a >= 0.0 && a + b + c > 0.0 {
+        return 1.0;
+    }
+    if a + b + c <= 0.0 {
+        return 0.0;
+    }
+    if c <= 1e-3 * b {
+        let m = a + 0.5 * c;
+        return (max(m + b, 0.0) - max(m, 0.0)) / b;
+    }
+    let r = max(vec4<f32>(a + b + c, a + b, a + c, a), vec4<f32>(0.0));
+    let q = 0.5 * r * r;
+    return clamp((q.x - q.y - q.z + q.w) / (b * c), 0.0, 1.0);
+}
+
+// reference::sweep::unoccluded_share: the part of bin i's square, by area on its cube face,
+// where n . w > 0 (world xyz; u = n / |n|). The bin's cone settles most bins at once.
+fn unoccluded_share(i: u32, axis: u32, s: f32, n: vec3<f32>, u: vec3<f32>) -> f32 {
+    if all(n == vec3<f32>(0.0)) {
+        return 0.5;
+    }
+    let cone = params.shapes[i].cone;
+    let along = dot(u, cone.xyz);
+    if along >= cone.w {
+        return 1.0;
+    }
+    if along <= -cone.w {
+        return 0.0;
+    }
+    let sq = params.shapes[i].square;
+    let g = vec3<f32>(n[axis] * s, n[(axis + 1u) % 3u], n[(axis + 2u) % 3u]);
+    return square_share(g.x + g.y * sq.x + g.z * sq.z, g.y * (sq.y - sq.x), g.z * (sq.w - sq.z));
+}
+
 @compute @workgroup_size(8, 8, 1)
 fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = params.grid.resolution;
@@ -248,6 +228,11 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             inj_b = injected[o + 2u * count];
         }
         let band1 = vec3<f32>(length(inj_r.yzw), length(inj_g.yzw), length(inj_b.yzw));
+        // The way the cell's injected light faces (world xyz): its band-1 parts summed over the
+        // channels (reference::sweep::own_light_unoccluded_share).
+        let band1_sum = (inj_r + inj_g + inj_b).yzw;
+        let facing = vec3<f32>(band1_sum.z, band1_sum.x, band1_sum.y);
+        let facing_unit = facing / max(length(facing), 1e-30);
         // The face light leaves this cell through belongs to the cell on its plus side.
         var owner = cell;
         if side == 0u {
@@ -299,8 +284,7 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             // The cell's own light crosses its first face unoccluded in the part of the bin its
             // injected light faces (its surfaces lie behind it); the rest crosses it like what
             // arrived (reference::sweep::own_light_unoccluded_share).
-            let band1_sum = (inj_r + inj_g + inj_b).yzw;
-            let share = unoccluded_share(axis, 1.0 - 2.0 * f32(side), b, vec3<f32>(band1_sum.z, band1_sum.x, band1_sum.y));
+            let share = unoccluded_share((axis * 2u + side) * kk + b, axis, 1.0 - 2.0 * f32(side), facing, facing_unit);
             next[base + id.x + (n + 2u) * id.y] = vec4<f32>(leaving * arriving + (share + (1.0 - share) * leaving) * emitted, 0.0);
         }
         if !inside {

@@ -430,15 +430,17 @@ pub fn emitted_into(l: &Sh4, bin: &SweepBin) -> f64 {
 /// through the face it lies on into the room below wherever its VPLs land in the cell above
 /// that face.
 ///
-/// The share is exact: the plane `n . w = 0` is a great circle, a straight line across the bin's
-/// square on its cube face (the gnomonic image of the sphere); the square is clipped to the
-/// side `n` faces and the solid angle of what is left, a spherical polygon, is summed over a fan
-/// of triangles, each `2 atan2(|a . (b x c)|, 1 + a . b + b . c + c . a)` (Van Oosterom and
-/// Strackee), over the whole square's. It is continuous in the cell's light, so the rounding of
-/// the injection's float atomics, or a surface moving within its cell, moves it by as little (a
-/// test of `n . d > 0` at the bin's mean direction flipped a whole bin's own light). An
-/// axis-aligned surface's horizon lies on the bins' edges: all or nothing, as before. 1/2 where
-/// the band-1 parts cancel.
+/// The plane `n . w = 0` is a great circle, which the cube face's gnomonic map draws as a
+/// straight line across the bin's square, `n_a s + n_1 u + n_2 v = 0`; the share is the part of
+/// the square's area on `n`'s side, in closed form ([`square_share`]). It is continuous in the
+/// cell's light, so the rounding of the injection's float atomics, or a surface moving or
+/// turning within its cell, moves it by as little (a test of `n . d > 0` at the bin's mean
+/// direction flipped a whole bin's own light). An axis-aligned surface's horizon runs along the
+/// bins' edges (`k` is even): all or nothing, as before. By area, not by solid angle (whose
+/// density falls to a third across a corner bin of `k = 4`; summing the clipped square's
+/// spherical triangles instead made the sweep 1.17x slower on lavapipe): within 0.152, 0.086
+/// and 0.060 of the solid angle's share for `k = 2, 4, 6`, 0.064, 0.014 and 0.006 on average,
+/// where the step was off by a half. 1/2 where the band-1 parts cancel.
 pub fn own_light_unoccluded_share(cell: &[Sh4; 3], bin: &SweepBin, k: u32) -> f64 {
     let n = DVec3::new(
         cell[0][3] + cell[1][3] + cell[2][3],
@@ -448,40 +450,52 @@ pub fn own_light_unoccluded_share(cell: &[Sh4; 3], bin: &SweepBin, k: u32) -> f6
     unoccluded_share(bin, k, n)
 }
 
-/// The part of `bin` (of a set with `k` bins a face side), by solid angle, where `n . w > 0`
-/// (1/2 for `n = 0`): [`own_light_unoccluded_share`].
+/// The part of `bin`'s square (of a set with `k` bins a face side), by area on its cube face,
+/// where `n . w > 0` (1/2 for `n = 0`): [`own_light_unoccluded_share`].
 pub fn unoccluded_share(bin: &SweepBin, k: u32, n: DVec3) -> f64 {
     if n == DVec3::ZERO {
         return 0.5;
     }
-    let edge = |i: u32| -1.0 + 2.0 * i as f64 / k as f64;
-    let (u0, u1, v0, v1) = (edge(bin.p), edge(bin.p + 1), edge(bin.q), edge(bin.q + 1));
-    let square = [DVec2::new(u0, v0), DVec2::new(u1, v0), DVec2::new(u1, v1), DVec2::new(u0, v1)];
-    // n . (sign e_a + u e_a+1 + v e_a+2), linear in (u, v).
-    let f = |c: DVec2| n[bin.axis] * bin.sign as f64 + n[(bin.axis + 1) % 3] * c.x + n[(bin.axis + 2) % 3] * c.y;
-    let mut clipped = Vec::with_capacity(5);
-    for i in 0..4 {
-        let (a, b) = (square[i], square[(i + 1) % 4]);
-        let (fa, fb) = (f(a), f(b));
-        if fa > 0.0 {
-            clipped.push(a);
-        }
-        if (fa > 0.0) != (fb > 0.0) {
-            clipped.push(a + (b - a) * (fa / (fa - fb)));
-        }
-    }
-    let solid_angle = |polygon: &[DVec2]| {
-        let d: Vec<DVec3> = polygon.iter().map(|c| face_direction(bin.axis, bin.sign, c.x, c.y)).collect();
-        (1..d.len().saturating_sub(1)).map(|i| triangle_solid_angle(d[0], d[i], d[i + 1])).sum::<f64>()
-    };
-    // At most 1: a square clipped along its own edge is the same square, begun at another vertex.
-    (solid_angle(&clipped) / solid_angle(&square)).min(1.0)
+    let (u0, u1, v0, v1) = bin_square(bin, k);
+    let (g0, g1, g2) = (n[bin.axis] * bin.sign as f64, n[(bin.axis + 1) % 3], n[(bin.axis + 2) % 3]);
+    square_share(g0 + g1 * u0 + g2 * v0, g1 * (u1 - u0), g2 * (v1 - v0))
 }
 
-/// The solid angle of the spherical triangle of unit vectors `a, b, c` (Van Oosterom and
-/// Strackee 1983).
-pub fn triangle_solid_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
-    2.0 * a.dot(b.cross(c)).abs().atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
+/// The area of `{(s, t) in [0, 1]^2 : a + b s + c t > 0}`. With `b, c >= 0` (a negative one
+/// flips its coordinate, moving `a` to the other corner) it is the second difference of
+/// `R(x) = max(x, 0)^2 / 2` over the square's corners divided by `b c`, that is
+/// `(R(a + b + c) - R(a + b) - R(a + c) + R(a)) / (b c)`; 1 where the lowest corner `a` is not
+/// negative, 0 where the highest `a + b + c` is not positive. Where `c` is under 1e-3 of `b`
+/// (the line nearly along `t`), the strip's mean, `(max(a' + b, 0) - max(a', 0)) / b` at
+/// `a' = a + c / 2`, exact to `(c / b)^2` and free of the second difference's cancellation in
+/// f32.
+pub fn square_share(a: f64, b: f64, c: f64) -> f64 {
+    let (mut a, mut b, mut c) = (a, b, c);
+    if b < 0.0 {
+        a += b;
+        b = -b;
+    }
+    if c < 0.0 {
+        a += c;
+        c = -c;
+    }
+    if b < c {
+        std::mem::swap(&mut b, &mut c);
+    }
+    // The lowest corner on the positive side, or the highest not: all or nothing (a touching
+    // corner has no area). Also where b = c = 0, which leaves a's sign.
+    if a >= 0.0 && a + b + c > 0.0 {
+        return 1.0;
+    }
+    if a + b + c <= 0.0 {
+        return 0.0;
+    }
+    if c <= 1e-3 * b {
+        let a = a + 0.5 * c;
+        return ((a + b).max(0.0) - a.max(0.0)) / b;
+    }
+    let r = |x: f64| 0.5 * x.max(0.0) * x.max(0.0);
+    ((r(a + b + c) - r(a + b) - r(a + c) + r(a)) / (b * c)).clamp(0.0, 1.0)
 }
 
 /// `k^2` of a list of `6 k^2` bins.
@@ -593,11 +607,39 @@ mod emission_tests {
     }
 
     #[test]
+    fn the_square_s_share_is_the_area_on_the_line_s_side() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let g = 400;
+        for i in 0..300 {
+            let (b, c) = (rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
+            // Lines near the square, some nearly along an axis (the strip's rule).
+            let c = if i % 5 == 0 { c * 1e-4 } else { c };
+            let a = rng.random_range(-1.5..1.5) - 0.5 * (b + c);
+            let mut inside = 0;
+            for x in 0..g {
+                for y in 0..g {
+                    let (s, t) = ((x as f64 + 0.5) / g as f64, (y as f64 + 0.5) / g as f64);
+                    inside += (a + b * s + c * t > 0.0) as usize;
+                }
+            }
+            let want = inside as f64 / (g * g) as f64;
+            let got = square_share(a, b, c);
+            assert!((got - want).abs() < 2.0 / g as f64, "{a} + {b} s + {c} t: {got} against {want}");
+            assert!((square_share(-a, -b, -c) + got - 1.0).abs() < 1e-12);
+        }
+        assert_eq!(square_share(0.5, 0.0, 0.0), 1.0);
+        assert_eq!(square_share(-0.5, 0.0, 0.0), 0.0);
+        assert_eq!(square_share(-1.0, 2.0, 0.0), 0.5);
+        assert_eq!(square_share(-1.0, 1.0, 1.0), 0.5);
+    }
+
+    #[test]
     fn a_cell_s_own_light_passes_in_the_part_of_each_bin_it_faces() {
         let mut rng = rand::rngs::StdRng::seed_from_u64(11);
         for k in [2, 4, 6] {
             let bins = sweep_bins(k);
-            let (mut worst, mut step_worst, mut between): (f64, f64, usize) = (0.0, 0.0, 0);
+            let (mut worst, mut step_worst, mut between, mut sum, mut count): (f64, f64, usize, f64, usize) =
+                (0.0, 0.0, 0, 0.0, 0);
             for b in &bins {
                 assert_eq!(unoccluded_share(b, k, b.direction), 1.0);
                 assert_eq!(unoccluded_share(b, k, -b.direction), 0.0);
@@ -619,6 +661,8 @@ mod emission_tests {
                     // The other side gets the rest.
                     assert!((unoccluded_share(b, k, -n) + ours - 1.0).abs() < 1e-9);
                     worst = worst.max((ours - exact).abs());
+                    sum += (ours - exact).abs();
+                    count += 1;
                     step_worst = step_worst.max(((n.dot(b.direction) > 0.0) as u8 as f64 - exact).abs());
                     between += (ours > 0.05 && ours < 0.95) as usize;
                 }
@@ -627,9 +671,12 @@ mod emission_tests {
                 let cell = [[1.0, 0.2 * n.y, 0.2 * n.z, 0.2 * n.x], [0.5, 0.1 * n.y, 0.1 * n.z, 0.1 * n.x], [0.0; 4]];
                 assert!((own_light_unoccluded_share(&cell, b, k) - unoccluded_share(b, k, n)).abs() < 1e-12);
             }
-            println!("k = {k}: largest difference from a 128^2 quadrature {worst:.4}; a step at the mean direction: {step_worst:.3}");
-            // The quadrature's own error: a step across 128 samples a side, 1/128 at most.
-            assert!(worst < 1.0 / 128.0, "k = {k}: {worst}");
+            let mean = sum / count as f64;
+            println!("k = {k}: the share by area against the solid angle's (a 128^2 quadrature): largest difference {worst:.4}, mean {mean:.4}; a step at the mean direction: {step_worst:.3}");
+            // Measured 0.152, 0.086, 0.060 at worst and 0.064, 0.014, 0.006 on average (the
+            // area's density against the solid angle's, plus the quadrature's 1/128).
+            let (most, on_average) = [(0.16, 0.07), (0.1, 0.02), (0.07, 0.008)][(k / 2 - 1) as usize];
+            assert!(worst < most && mean < on_average, "k = {k}: {worst}, {mean}");
             assert!(step_worst > 0.4 && between > bins.len() * 2, "the normals test little: {step_worst}, {between}");
         }
         // Continuous: a normal turning through a bin's horizon moves the share in small steps.
