@@ -382,13 +382,17 @@ fn stabilized_volume_moves_in_whole_cells_without_changing_the_light() {
     let (d_sub, d_whole, d_half) =
         (relative_change(&base, &sub), relative_change(&base, &whole), relative_change(&base_u, &half_u));
     println!("stabilized: sub-cell move {d_sub:.5}, whole-cell move {d_whole:.5}; unstabilized half cell {d_half:.5}");
-    assert_eq!(d_sub, 0.0, "a sub-cell move of a stabilized volume changed the light");
+    // The same snapped volume, rendered by another renderer: the same light up to the order of
+    // the injection's float atomics, which differs between runs under load (stop 30's CI saw
+    // 2.5e-3 at one pixel of two renders); summed over the image that is far below 1e-4.
+    assert!(d_sub < 1e-4, "a sub-cell move of a stabilized volume changed the light by {d_sub}");
     // Measured: whole-cell move 0.0426 against half a cell unstabilized 0.171 (a ratio of 0.249);
     // since the sweep's own light crosses its first face unoccluded only in the bins it faces
     // (issue 23), 0.0383 against 0.136: both changes smaller, the unstabilized one the more (the
-    // light depends less on where surfaces lie in their cells), the ratio 0.28.
+    // light depends less on where surfaces lie in their cells), the ratio 0.28; with the lobes
+    // and the shares (issue 23), 0.0319 against 0.129, 0.25.
     assert!(d_whole < 0.3 * d_half, "whole-cell move {d_whole} against half a cell unstabilized {d_half}");
-    assert!(d_whole < 0.045, "whole-cell move {d_whole}: more than the recorded 0.038");
+    assert!(d_whole < 0.045, "whole-cell move {d_whole}: more than the recorded 0.038 and 0.032");
 }
 
 #[test]
