@@ -13,7 +13,11 @@
 //! out of the geometry volume: what the floor's own blocking costs it). `self`: the floor lit
 //! and the wall not, where the exact answer is 0 (what a surface reads of its own light).
 //! Rows: `plain` the trilinear read half a cell in front (the default before issue 23),
-//! `in front` the read over the cells in front of the surface (`reference::sample_in_front`).
+//! `in front` the read over the cells in front of the surface (`reference::sample_in_front`),
+//! `bins` the same read of the floor's irradiance summed per cell from the sweep's bins
+//! (`sweep::sweep_visiting`: each bin's arriving radiance times `int_bin max(0, -w.z) dw`) plus
+//! the cell's injected light with band 1 at 3/4, instead of from the cell's two bands: what an
+//! irradiance volume by axis (six values a cell and channel) would read.
 
 use glam::{DVec3, DVec4, Vec3};
 use lpv::grid::GridPlacement;
@@ -99,14 +103,28 @@ fn main() {
         let occlusion = (geometry_of != "none").then_some(sweep::SweepOcclusion { bins: &bins, faces: &faces });
         let period = sweep::JITTER_PERIOD;
         let mut volume = ShGrid::zeros(n);
+        // The floor's irradiance per cell from the bins themselves, not from two bands: each
+        // bin's arriving radiance times int_bin max(0, -w.z) dw (exact per bin), plus the cell's
+        // injected light in two bands with its band 1 at 3/4 (a lit plane's field, which gives
+        // the plane itself nothing).
+        let weights = floor_weights(4);
+        let mut cube = ShGrid::zeros(n);
         for f in 0..period {
-            let one =
-                sweep::sweep_along(&injected, &sweep::jittered_bins(4, f), Some(sweep::dither_phase(f)), occlusion);
+            let bins = sweep::jittered_bins(4, f);
+            let one = sweep::sweep_along(&injected, &bins, Some(sweep::dither_phase(f)), occlusion);
             for (a, b) in volume.cells.iter_mut().zip(&one.cells) {
                 for (x, y) in a.iter_mut().flatten().zip(b.iter().flatten()) {
                     *x += y / period as f64;
                 }
             }
+            sweep::sweep_visiting(&injected, &bins, Some(sweep::dither_phase(f)), occlusion, |idx, bin, l| {
+                let w = weights[(bin.axis * 2 + (bin.sign < 0) as usize) * 16 + (bin.p + 4 * bin.q) as usize];
+                cube.cells[idx][1][0] += l[1] * w / period as f64;
+            });
+        }
+        for (c, inj) in cube.cells.iter_mut().zip(&injected.cells) {
+            let field = [inj[1][0], 0.75 * inj[1][1], 0.75 * inj[1][2], 0.75 * inj[1][3]];
+            c[1][0] += lpv::sh::sh_irradiance(&field, -DVec3::Z);
         }
         for in_front in [false, true] {
             print!("d {d:.2} {:10}", if in_front { "in front" } else { "plain" });
@@ -122,10 +140,41 @@ fn main() {
             }
             println!();
         }
+        print!("d {d:.2} {:10}", "bins");
+        for x in DISTANCES {
+            let p = DVec3::new(x0 + x, 10.0, z0);
+            let q = reference::lookup_point(p, DVec3::Z, h, 0.5);
+            let e = reference::sample_in_front(&cube, &grid, q, p, DVec3::Z);
+            print!(" {:6.3}", e[1][0] / PI);
+        }
+        println!();
     }
     print!("{:18}", "exact");
     for x in DISTANCES {
         print!(" {:6.3}", wall_l * 0.5 * (1.0 - x / (x * x + HEIGHT * HEIGHT).sqrt()));
     }
     println!();
+}
+
+/// `int_bin max(0, -w.z) dw` of each bin of `sweep_bins(k)` (k = 4), by a 32 x 32 midpoint rule
+/// over its square: what a floor receives of each bin's radiance.
+fn floor_weights(k: u32) -> Vec<f64> {
+    sweep::sweep_bins(k)
+        .iter()
+        .map(|b| {
+            let (u0, u1, v0, v1) = sweep::bin_square(b, k);
+            let g = 32;
+            let mut sum = 0.0;
+            for i in 0..g {
+                for j in 0..g {
+                    let u = u0 + (u1 - u0) * (i as f64 + 0.5) / g as f64;
+                    let v = v0 + (v1 - v0) * (j as f64 + 0.5) / g as f64;
+                    let r2 = 1.0 + u * u + v * v;
+                    let dw = (u1 - u0) * (v1 - v0) / (g * g) as f64 / (r2 * r2.sqrt());
+                    sum += dw * (-sweep::face_direction(b.axis, b.sign, u, v).z).max(0.0);
+                }
+            }
+            sum
+        })
+        .collect()
 }

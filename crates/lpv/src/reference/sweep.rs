@@ -533,9 +533,27 @@ pub fn sweep_along(
     phase: Option<u32>,
     occlusion: Option<SweepOcclusion>,
 ) -> ShGrid {
+    let mut out = injected.clone();
+    sweep_visiting(injected, bins, phase, occlusion, |idx, bin, arriving| {
+        for (cell, l) in out.cells[idx].iter_mut().zip(arriving) {
+            sh::sh_add_scaled(cell, &bin.basis, l);
+        }
+    });
+    out
+}
+
+/// [`sweep_along`]'s transport, handing each cell's arriving radiance per bin (rgb, what
+/// `sweep_along` adds times the bin's basis) to `visit(cell index, bin, radiance)` instead of
+/// summing it: for measures of the light by direction that two bands do not keep.
+pub fn sweep_visiting(
+    injected: &ShGrid,
+    bins: &[SweepBin],
+    phase: Option<u32>,
+    occlusion: Option<SweepOcclusion>,
+    mut visit: impl FnMut(usize, &SweepBin, [f64; 3]),
+) {
     let n = injected.resolution as i32;
     let k = (bin_count_per_face(bins.len()) as f64).sqrt().round() as u32;
-    let mut out = injected.clone();
     // Each slice with a border of one cell (-1 to n across): light the dither moves out across
     // the volume's sides comes back; the border is carried like the slice, receives nothing and
     // holds no geometry.
@@ -555,15 +573,15 @@ pub fn sweep_along(
                     let shift = bin.shift + phase.map_or(DVec2::ZERO, |p| dither(t as u32 + p + within));
                     let arriving = if t == 0 { [0.0; 3] } else { arriving(&previous, n, (i, j), shift, side) };
                     let at = ((i + 1) + m * (j + 1)) as usize;
-                    let Some(idx) = out.index(c) else {
+                    let Some(idx) = injected.index(c) else {
                         next[at] = arriving;
                         continue;
                     };
                     let leaving = occlusion.map_or(1.0, |o| o.bins.leaving(c, &bin));
                     let share = own_light_unoccluded_share(&injected.cells[idx], &bin, k);
                     let own = share + (1.0 - share) * leaving;
+                    visit(idx, &bin, arriving);
                     for ch in 0..3 {
-                        sh::sh_add_scaled(&mut out.cells[idx][ch], &bin.basis, arriving[ch]);
                         let emitted = emitted_into(&injected.cells[idx][ch], &bin) / bin.projected;
                         next[at][ch] = leaving * arriving[ch] + own * emitted;
                     }
@@ -572,7 +590,6 @@ pub fn sweep_along(
             previous = next;
         }
     }
-    out
 }
 
 #[cfg(test)]
