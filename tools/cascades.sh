@@ -10,7 +10,8 @@
 #     the one volume's exposure), and --debug cascades of the three;
 #  3. with --bench, the paper's cascade table: lpv bench --cascades 1,2,4,6 of Sponza and of the
 #     atrium at 1280x720 (FRAMES timed frames each, default 8).
-# Prints Markdown tables.
+# Every render is lpv render's default, the mean of a still scene's jittered frames (one frame
+# alone shows the sweep's ray effect, docs/technique.md 4e). Prints Markdown tables.
 # Usage: tools/cascades.sh [--images] [--bench [FRAMES]]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -53,15 +54,15 @@ echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for row in "${rows[@]}"; do
     name=${row%%|*}
     read -r -a args <<< "${row#*|}"
-    "$lpv" render atrium --camera 1 --width 320 --height 180 --frames 1 --out "$out/a" "${args[@]}" >/dev/null
+    "$lpv" render atrium --camera 1 --width 320 --height 180 --out "$out/a" "${args[@]}" >/dev/null
     "$lpv" compare "$out/a" tools/reference/atrium --json --region 0.7,0,1,1 > "$out/a.json"
     "$lpv" compare "$out/a" tools/reference/atrium --json --region 0,0.6,1,1 > "$out/b.json"
-    "$lpv" render cornell --width 320 --height 180 --frames 1 --out "$out/c" "${args[@]}" >/dev/null
+    "$lpv" render cornell --width 320 --height 180 --out "$out/c" "${args[@]}" >/dev/null
     "$lpv" compare "$out/c" tools/reference/cornell --json > "$out/c.json"
-    "$lpv" render "$sun/scene.gltf" --width 256 --height 256 --frames 1 --out "$out/s" "${args[@]}" >/dev/null
+    "$lpv" render "$sun/scene.gltf" --width 256 --height 256 --out "$out/s" "${args[@]}" >/dev/null
     "$lpv" compare "$out/s" "$sun/reference" --json > "$out/s.json"
     for cam in 0 1; do
-        "$lpv" render thin-wall --camera "$cam" --width 160 --height 90 --frames 1 --out "$out/t$cam" "${args[@]}" >/dev/null
+        "$lpv" render thin-wall --camera "$cam" --width 160 --height 90 --out "$out/t$cam" "${args[@]}" >/dev/null
     done
     python3 - "$name" "$out" <<'PY'
 import json, sys
@@ -79,9 +80,9 @@ if [ "$images" = 1 ]; then
     view=(--eye -10,1.8,-0.5 --target 10,3.5,0.5 --fov 60 --sun 30,70)
     for scene in sponza atrium; do
         if [ "$scene" = sponza ]; then args=("$sponza" "${view[@]}"); else args=(atrium); fi
-        "$lpv" render "${args[@]}" --width 640 --height 360 --frames 1 --out "$out/one" >/dev/null
+        "$lpv" render "${args[@]}" --width 640 --height 360 --out "$out/one" >/dev/null
         exposure=$(python3 -c "import json; print(json.load(open('$out/one/timings.json'))['exposure'])")
-        "$lpv" render "${args[@]}" --cascades 3 --debug cascades --width 640 --height 360 --frames 1 \
+        "$lpv" render "${args[@]}" --cascades 3 --debug cascades --width 640 --height 360 \
             --exposure "$exposure" --out "$out/three" >/dev/null
         cp "$out/three/cascades.png" "docs/images/cascades_${scene}_debug.png"
         "$lpv" tonemap "$out/one/indirect.exr" "docs/images/cascades_${scene}_1_indirect.png" --exposure "$exposure" >/dev/null
