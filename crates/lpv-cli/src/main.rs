@@ -223,6 +223,12 @@ pub(crate) struct TechniqueArgs {
     /// trilinear lookup (off, the paper's). Default: the preset's.
     #[arg(long, value_enum)]
     lookup_in_front: Option<Toggle>,
+    /// What the lookup reads a surface's irradiance from: `axes` (the sweep's irradiance on
+    /// the six axis normals, exact clamped cosine, never negative) or `sh` (the two SH bands,
+    /// the paper's; the only one --transport propagation has). Default: the preset's, `sh`
+    /// with --transport propagation.
+    #[arg(long, value_enum)]
+    lookup_basis: Option<LookupBasisArg>,
     /// Geometry volume (fuzzy occlusion from the RSM and G-buffer surfels): on or off.
     /// Default: the preset's.
     #[arg(long, value_enum)]
@@ -359,6 +365,12 @@ impl TechniqueArgs {
             temporal_window: self.temporal.unwrap_or(base.temporal_window),
             lookup_offset_cells: self.lookup_offset.unwrap_or(base.lookup_offset_cells),
             lookup_in_front: on(self.lookup_in_front, base.lookup_in_front),
+            lookup_basis: match self.lookup_basis {
+                Some(LookupBasisArg::Sh) => lpv::LookupBasis::Sh,
+                Some(LookupBasisArg::Axes) => lpv::LookupBasis::Axes,
+                None if self.transport == Some(TransportArg::Propagation) => lpv::LookupBasis::Sh,
+                None => base.lookup_basis,
+            },
             multiple_bounces: on(self.multiple_bounces, base.multiple_bounces),
             light_shift_cells: self.light_shift.unwrap_or(base.light_shift_cells),
             cascades: self.cascade_counts()?[0],
@@ -453,6 +465,10 @@ fn settings_json(s: &lpv::Settings) -> serde_json::Value {
         "temporal_window": s.temporal_window,
         "lookup_offset_cells": s.lookup_offset_cells,
         "lookup_in_front": s.lookup_in_front,
+        "lookup_basis": match s.lookup_basis {
+            lpv::LookupBasis::Sh => "sh",
+            lpv::LookupBasis::Axes => "axes",
+        },
         "multiple_bounces": s.multiple_bounces,
         "normal_shift_cells": s.normal_shift_cells,
         "light_shift_cells": s.light_shift_cells,
@@ -481,6 +497,12 @@ enum Propagation {
 enum TransportArg {
     Propagation,
     Sweep,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum LookupBasisArg {
+    Sh,
+    Axes,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -51,7 +51,7 @@ pub struct ViewArgs {
     #[arg(long, default_value = "")]
     hold: String,
     /// Scripted: change a setting before the first frame, KEY=VALUE: occlusion, dampening,
-    /// lookup-in-front, ssao, ssgi, glossy, fly (on or off); exposure, fog, sun-scale, normal-shift, light-shift
+    /// lookup-in-front, lookup-axes, ssao, ssgi, glossy, fly (on or off); exposure, fog, sun-scale, normal-shift, light-shift
     /// (numbers); grid, iterations, cascades, cascade, slice, sun-index (whole numbers); sun
     /// (AZIMUTH,ELEVATION in degrees); view (final, direct, indirect, cascades, rsm-flux,
     /// rsm-normal, rsm-depth, volume, geometry).
@@ -124,6 +124,13 @@ impl Live {
             "occlusion" => s.lpv.geometry_volume = on()?,
             "dampening" => s.lpv.dampening = on()?,
             "lookup-in-front" => s.lpv.lookup_in_front = on()?,
+            "lookup-axes" => {
+                let axes = on()?;
+                if axes && s.lpv.transport != lpv::Transport::Sweep {
+                    bail!("--set lookup-axes=on: the irradiance by axis needs the sweep transport");
+                }
+                s.lpv.lookup_basis = if axes { lpv::LookupBasis::Axes } else { lpv::LookupBasis::Sh };
+            }
             "ssao" => s.ssao = on()?,
             "ssgi" => s.ssgi = on()?,
             "glossy" => s.glossy = on()?,
@@ -154,7 +161,7 @@ impl Live {
                 (self.sun_azimuth, self.sun_elevation) = (az, el);
             }
             _ => bail!(
-                "--set {k}: unknown key (occlusion, dampening, lookup-in-front, ssao, ssgi, glossy, fly, exposure, fog, sun-scale, \
+                "--set {k}: unknown key (occlusion, dampening, lookup-in-front, lookup-axes, ssao, ssgi, glossy, fly, exposure, fog, sun-scale, \
                  normal-shift, light-shift, grid, iterations, cascades, cascade, slice, sun-index, view, sun)"
             ),
         }
@@ -757,6 +764,12 @@ fn settings_panel(ui: &mut egui::Ui, live: &mut Live, facts: &PanelFacts) {
     ui.checkbox(&mut s.lpv.geometry_volume, "occlusion (geometry volume)");
     ui.checkbox(&mut s.lpv.dampening, "dampening");
     ui.checkbox(&mut s.lpv.lookup_in_front, "lookup in front of the surface");
+    if s.lpv.transport == lpv::Transport::Sweep {
+        let mut axes = s.lpv.lookup_basis == lpv::LookupBasis::Axes;
+        if ui.checkbox(&mut axes, "irradiance by axis (else SH)").changed() {
+            s.lpv.lookup_basis = if axes { lpv::LookupBasis::Axes } else { lpv::LookupBasis::Sh };
+        }
+    }
     ui.checkbox(&mut s.ssao, "SSAO");
     ui.checkbox(&mut s.ssgi, "SSGI");
     ui.checkbox(&mut s.glossy, "glossy reflections");
@@ -1069,6 +1082,7 @@ mod tests {
             "occlusion",
             "dampening",
             "lookup-in-front",
+            "lookup-axes",
             "ssao",
             "ssgi",
             "glossy",

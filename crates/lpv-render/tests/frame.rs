@@ -547,8 +547,8 @@ fn no_seam_where_a_cascade_ends_on_a_lit_wall() {
 
 /// A camera 20 m outside a scene larger than the volume (cells capped at 0.5 m where the 30 m
 /// scene would need 0.94 m): a volume centred on the eye held no geometry at all. The cascades
-/// are kept inside the scene, so the view still gets bounce light, with one cascade (the
-/// floor's) and with three (the wall's too: 1.8e-2).
+/// are kept inside the scene, so the view still gets bounce light with three cascades (the
+/// wall's: 1.8e-2); one cascade holds the lit floor alone, whose own light adds nothing to it.
 #[test]
 fn an_exterior_view_of_a_large_scene_gets_bounce_light() {
     let ctx = gpu();
@@ -578,11 +578,15 @@ fn an_exterior_view_of_a_large_scene_gets_bounce_light() {
         let mean = img.indirect.iter().map(|c| luminance(*c) as f64).sum::<f64>() / img.indirect.len() as f64;
         println!("{cascades} cascade(s): mean {mean}, finest {:?}", r.placement());
         // One cascade of 16 m kept inside the scene holds the floor from 8 to 24 m in front of
-        // the wall, not the wall: the floor's light on itself is all it can show (1.1e-3 while
-        // the sweep's two-band emission lit a lit floor by its own light, 2.8e-4 since it emits
-        // lobes, docs/technique.md 4d). Three cascades reach the wall.
-        let least = if cascades == 1 { 1e-4 } else { 1e-2 };
-        assert!(mean > least, "{cascades} cascade(s): no bounce light from outside the scene ({mean})");
+        // the wall, not the wall: the floor's light on itself is all it could show (1.1e-3
+        // while the sweep's two-band emission lit a lit floor by its own light, 2.8e-4 since it
+        // emits lobes, docs/technique.md 4d; nothing read by axis, where light leaving a surface
+        // gives it none, section 5). Three cascades reach the wall.
+        if cascades == 1 {
+            assert!(mean < 1e-6, "one cascade: the floor lights itself ({mean})");
+        } else {
+            assert!(mean > 1e-2, "{cascades} cascades: no bounce light from outside the scene ({mean})");
+        }
     }
 }
 
@@ -976,22 +980,22 @@ fn small_lights_cached_in_the_volume_match_the_reference_lookup() {
     assert_eq!(r.small_light_split(), (2, 0));
     let img = r.read_images(&ctx).unwrap();
     let grid = r.placement();
-    let cpu = reference::lights::inject(
-        &lights
-            .iter()
-            .map(|l| PointLight {
-                position: Vec3::from(l.position).as_dvec3(),
-                intensity: Vec3::from(l.intensity).as_dvec3(),
-                range: l.range as f64,
-            })
-            .collect::<Vec<_>>(),
-        &grid,
-        None,
-    );
+    let cpu_lights = lights
+        .iter()
+        .map(|l| PointLight {
+            position: Vec3::from(l.position).as_dvec3(),
+            intensity: Vec3::from(l.intensity).as_dvec3(),
+            range: l.range as f64,
+        })
+        .collect::<Vec<_>>();
+    let cpu = reference::lights::inject(&cpu_lights, &grid, None);
+    // The default lookup reads the irradiance by axis, which the lights add to as well.
+    assert_eq!(settings.lpv.lookup_basis, lpv::LookupBasis::Axes);
+    let axes = reference::lights::inject_axes(&cpu_lights, &grid, None);
     // The centre pixel sees the floor's origin, facing up.
     let s = &settings.lpv;
-    let want =
-        reference::indirect_radiance_with(&cpu, &grid, DVec3::ZERO, DVec3::Y, DVec3::splat(0.5), s.lookup_rule());
+    let (p, n, albedo) = (DVec3::ZERO, DVec3::Y, DVec3::splat(0.5));
+    let want = reference::indirect_radiance_by_axis(&cpu, &axes, &grid, p, n, albedo, s.lookup_rule());
     let got = img.indirect[32 * 65 + 32];
     assert!(want.max_element() > 0.0);
     for c in 0..3 {

@@ -54,23 +54,25 @@ pub(crate) struct Apply {
     pub output_view: wgpu::TextureView,
 }
 
+/// How `lpv.apply` reads the volume (its pipeline's constants).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ApplyRule {
+    /// The directional-derivative dampening, reading the luminance volume.
+    pub dampening: bool,
+    /// Cells in front of the surface at which the volume is read.
+    pub lookup_offset: f32,
+    /// Read only the cells in front of the surface's plane (`reference::sample_in_front`).
+    pub in_front: bool,
+    /// One of several cascades ([`crate::Cascades`]), whose light is weighed and added to the
+    /// finer ones'.
+    pub cascaded: bool,
+    /// Read the sweep's irradiance by axis ([`crate::LookupBasis::Axes`]), not the SH.
+    pub axes: bool,
+}
+
 impl Apply {
-    /// `dampening`: the pipeline applies the directional-derivative dampening, reading the
-    /// luminance volume.
-    /// `lookup_offset`: cells in front of the surface at which the volume is read.
-    /// `in_front`: read only the cells in front of the surface's plane
-    /// (`reference::sample_in_front`).
-    /// `cascaded`: one of several cascades ([`crate::Cascades`]), whose light is weighed and
-    /// added to the finer ones'.
-    pub fn new(
-        device: &wgpu::Device,
-        width: u32,
-        height: u32,
-        dampening: bool,
-        lookup_offset: f32,
-        in_front: bool,
-        cascaded: bool,
-    ) -> Self {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, rule: ApplyRule) -> Self {
+        let ApplyRule { dampening, lookup_offset, in_front, cascaded, axes: cube } = rule;
         let module = util::shader(device, "lpv.apply", include_str!("apply.wgsl"));
         let d3 = wgpu::TextureViewDimension::D3;
         let filterable = wgpu::TextureSampleType::Float { filterable: true };
@@ -93,6 +95,8 @@ impl Apply {
                 util::texture(12, filterable, d3),
                 util::texture(13, filterable, d3),
                 util::float_texture(14, false),
+                util::texture(15, filterable, d3),
+                util::texture(16, filterable, d3),
             ],
         );
         let constants = [
@@ -100,6 +104,7 @@ impl Apply {
             ("LOOKUP_OFFSET", lookup_offset as f64),
             ("IN_FRONT", in_front as u32 as f64),
             ("CASCADED", cascaded as u32 as f64),
+            ("CUBE", cube as u32 as f64),
         ];
         let pipeline = util::compute_pipeline_with(device, "lpv.apply", &module, "apply", &layout, &constants);
         let params = util::params_buffer(device, "lpv.apply.params", std::mem::size_of::<ApplyUniforms>() as u64);
@@ -120,8 +125,8 @@ impl Apply {
         &self,
         device: &wgpu::Device,
         gbuffer: &GBufferInputs,
-        volume: &[wgpu::TextureView; 4],
-        ring: Option<&[wgpu::TextureView; 4]>,
+        volume: &[wgpu::TextureView; 5],
+        ring: Option<&[wgpu::TextureView; 5]>,
         finer: Option<&wgpu::TextureView>,
     ) -> wgpu::BindGroup {
         let ring = ring.unwrap_or(volume);
@@ -145,6 +150,8 @@ impl Apply {
                 (12, wgpu::BindingResource::TextureView(&ring[2])),
                 (13, wgpu::BindingResource::TextureView(&ring[3])),
                 (14, wgpu::BindingResource::TextureView(finer.unwrap_or(&self.zero))),
+                (15, wgpu::BindingResource::TextureView(&volume[4])),
+                (16, wgpu::BindingResource::TextureView(&ring[4])),
             ],
         )
     }

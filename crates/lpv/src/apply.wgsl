@@ -15,6 +15,9 @@ override IN_FRONT: bool = false;
 // single volume always had).
 override CASCADED: bool = false;
 const MAX_CASCADES: u32 = 8u;
+// Read the sweep's irradiance by axis (cube, ring_cube) instead of the SH volumes' irradiance
+// (reference::axis_irradiance).
+override CUBE: bool = false;
 
 struct ApplyParams {
     grid: Grid,
@@ -50,6 +53,10 @@ struct ApplyParams {
 @group(0) @binding(13) var ring_l: texture_3d<f32>;
 // What the finer cascades' applies wrote (a 1x1 texel of zero for the finest, unread).
 @group(0) @binding(14) var finer: texture_2d<f32>;
+// The sweep's irradiance by axis, six slabs of n cells along z: +x, -x, +y, -y, +z, -z (the
+// ring volume's; each a texel when not CUBE).
+@group(0) @binding(15) var cube: texture_3d<f32>;
+@group(0) @binding(16) var ring_cube: texture_3d<f32>;
 
 fn volume_uvw(p: vec3<f32>) -> vec3<f32> {
     return (p - params.grid.origin) / (params.grid.cell_size * f32(params.grid.resolution));
@@ -136,6 +143,36 @@ fn tap_read(v: texture_3d<f32>, t: Taps) -> vec4<f32> {
         + t.w1.z * tap_load(v, t, vec3<i32>(0, 1, 1)) + t.w1.w * tap_load(v, t, vec3<i32>(1, 1, 1));
 }
 
+// Slab `slot` of an irradiance-by-axis texture, read like tap_read reads a volume: the sample's
+// z kept half a texel inside the slab (the clamp to the edge of a volume of its own).
+fn cube_read(v: texture_3d<f32>, t: Taps, slot: u32) -> vec3<f32> {
+    let res = i32(params.grid.resolution);
+    if !t.loads {
+        let z = clamp(t.uvw.z * f32(res), 0.5, f32(res) - 0.5) + f32(slot) * f32(res);
+        return textureSampleLevel(v, trilinear, vec3<f32>(t.uvw.xy, z / (6.0 * f32(res))), 0.0).rgb;
+    }
+    let hi = vec3<i32>(res - 1);
+    let at = vec3<i32>(0, 0, i32(slot) * res);
+    var e = vec3<f32>(0.0);
+    for (var corner = 0u; corner < 8u; corner++) {
+        let o = vec3<i32>(vec3<u32>(corner & 1u, (corner >> 1u) & 1u, corner >> 2u));
+        let w = select(t.w0, t.w1, corner >= 4u)[corner & 3u];
+        if w > 0.0 {
+            e += w * textureLoad(v, clamp(t.base + o, vec3<i32>(0), hi) + at, 0).rgb;
+        }
+    }
+    return e;
+}
+
+// The irradiance on normal n from a texture of irradiance by axis (reference::axis_irradiance):
+// sum over the axes of n_i^2 times the slab of n_i's sign.
+fn cube_irradiance(v: texture_3d<f32>, t: Taps, n: vec3<f32>) -> Lookup {
+    let s = vec3<u32>(n < vec3<f32>(0.0));
+    let q = n * n;
+    let e = max(q.x * cube_read(v, t, s.x) + q.y * cube_read(v, t, 2u + s.y) + q.z * cube_read(v, t, 4u + s.z), vec3<f32>(0.0));
+    return Lookup(e, dot(e, LUMINANCE));
+}
+
 // The irradiance read at q for the surface at s with normal n from R, G and B volumes (sh_r,
 // sh_g, sh_b or the ring volume's).
 fn irradiance_at(
@@ -180,11 +217,26 @@ fn damped(
     g: texture_3d<f32>,
     b: texture_3d<f32>,
     l: texture_3d<f32>,
+    c: texture_3d<f32>,
     p: vec3<f32>,
     s: vec3<f32>,
     n: vec3<f32>,
 ) -> vec3<f32> {
-    let here = irradiance_at(r, g, b, p, s, n);
+    var here = Lookup(vec3<f32>(0.0), 0.0);
+    if CUBE {
+        var t = Taps(false, volume_uvw(p), vec3<i32>(0), vec4<f32>(0.0), vec4<f32>(0.0));
+        if IN_FRONT {
+            t = taps(p, s, n);
+        }
+        here = cube_irradiance(c, t, n);
+        // The dampening's gradient is the SH luminance volume's: so is the irradiance it is
+        // measured against (reference::dampening_factor).
+        if DAMPENING {
+            here.lum = luminance_at(l, p, n);
+        }
+    } else {
+        here = irradiance_at(r, g, b, p, s, n);
+    }
     if !damps(here) {
         return here.e;
     }
@@ -228,13 +280,13 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
                 let q = p + LOOKUP_OFFSET * params.grid.cell_size * n;
                 var e = vec3<f32>(0.0);
                 if !CASCADED {
-                    e = damped(sh_r, sh_g, sh_b, sh_l, q, p, n);
+                    e = damped(sh_r, sh_g, sh_b, sh_l, cube, q, p, n);
                 } else {
                     if own > 0.0 {
-                        e += own * damped(sh_r, sh_g, sh_b, sh_l, q, p, n);
+                        e += own * damped(sh_r, sh_g, sh_b, sh_l, cube, q, p, n);
                     }
                     if ring > 0.0 {
-                        e += ring * damped(ring_r, ring_g, ring_b, ring_l, q, p, n);
+                        e += ring * damped(ring_r, ring_g, ring_b, ring_l, ring_cube, q, p, n);
                     }
                 }
                 radiance += textureLoad(albedo, id.xy, 0).rgb * e * INV_PI;

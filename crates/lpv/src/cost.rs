@@ -445,7 +445,12 @@ mod tests {
 
     #[test]
     fn propagate_grows_linearly_with_iterations() {
-        let propagation = Settings { transport: crate::Transport::Propagation, dampening: true, ..Settings::default() };
+        let propagation = Settings {
+            transport: crate::Transport::Propagation,
+            lookup_basis: crate::LookupBasis::Sh,
+            dampening: true,
+            ..Settings::default()
+        };
         let at = |iterations| propagate(&inputs(Settings { iterations, ..propagation.clone() }));
         let (c8, c16, c24) = (at(8), at(16), at(24));
         assert_eq!(c16.bytes() - c8.bytes(), c24.bytes() - c16.bytes(), "{c8:?} {c16:?} {c24:?}");
@@ -498,7 +503,12 @@ mod tests {
         let labels: Vec<&str> = all.iter().map(|c| c.label).collect();
         assert_eq!(labels, crate::Lpv::PASSES);
         // No iterations: only the resolve is left (the sum and four textures with the dampening).
-        let propagation = Settings { transport: crate::Transport::Propagation, dampening: true, ..Settings::default() };
+        let propagation = Settings {
+            transport: crate::Transport::Propagation,
+            lookup_basis: crate::LookupBasis::Sh,
+            dampening: true,
+            ..Settings::default()
+        };
         let none = propagate(&inputs(Settings { iterations: 0, ..propagation }));
         let n3 = 32u64.pow(3);
         assert_eq!(none.bytes_read, 3 * n3 * 16);

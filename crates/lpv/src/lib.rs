@@ -148,6 +148,10 @@ pub struct Settings {
     /// fell to 0.55x to 0.7x where the floor crossed the middle of its cells, docs/technique.md
     /// section 5). On by default; off in [`Preset::Paper`] (the paper's plain trilinear lookup).
     pub lookup_in_front: bool,
+    /// What `lpv.apply` reads a surface's irradiance from ([`LookupBasis`]). Default
+    /// [`LookupBasis::Axes`] with the sweep; [`LookupBasis::Sh`] in [`Preset::Paper`] (the only
+    /// one the propagation has).
+    pub lookup_basis: LookupBasis,
     /// How light moves through the volume ([`Transport`]). Default [`Transport::Sweep`]
     /// (docs/results.md, "Reach": the only transport that carries the bounce light across a
     /// room; the paper preset keeps the papers' propagation).
@@ -195,6 +199,22 @@ pub const MAX_TEMPORAL_WINDOW: u32 = 256;
 
 /// The most nested cascades [`Settings::cascades`] allows.
 pub const MAX_CASCADES: u32 = cascade::MAX_CASCADES as u32;
+
+/// What `lpv.apply` reads a surface's irradiance from (docs/technique.md, "The irradiance by
+/// axis").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LookupBasis {
+    /// The volume's two SH bands, convolved with the clamped cosine (the papers' lookup). In
+    /// two bands the cosine's ringing makes light that leaves a surface read as negative
+    /// irradiance on it: a lit surface's own VPLs darken it.
+    #[default]
+    Sh,
+    /// The irradiance on the six axis normals, summed by [`Transport::Sweep`] from its bins'
+    /// radiance with the exact clamped cosine (the ambient cube), and blended by the squares of
+    /// the normal's components. Exact on axis normals for the bins' light, never negative; light
+    /// leaving a surface adds nothing to it. The sweep's only.
+    Axes,
+}
 
 /// How light moves through the volume from the injected cells (docs/technique.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -254,6 +274,7 @@ impl Settings {
             temporal_window: 0,
             lookup_offset_cells: 0.0,
             lookup_in_front: false,
+            lookup_basis: LookupBasis::Sh,
             cascades: 1,
             cascade_blend_cells: 2.0,
             light_cache_cells: 2.0,
@@ -268,6 +289,7 @@ impl Settings {
                 temporal_window: 10,
                 lookup_offset_cells: 0.5,
                 lookup_in_front: true,
+                lookup_basis: LookupBasis::Axes,
                 ..paper
             },
         }
@@ -303,6 +325,9 @@ impl Settings {
         }
         if self.multiple_bounces && self.transport == Transport::Sweep {
             return Err(LpvError::SweepBounces);
+        }
+        if self.lookup_basis == LookupBasis::Axes && self.transport != Transport::Sweep {
+            return Err(LpvError::AxesNeedSweep);
         }
         if self.temporal_window > MAX_TEMPORAL_WINDOW {
             return Err(LpvError::TemporalWindow(self.temporal_window));
@@ -382,6 +407,12 @@ fn sh_volume_bytes(n: u32) -> u64 {
     3 * 16 * (n as u64).pow(3)
 }
 
+/// Bytes of the sweep's sum: the SH volume, then its irradiance by axis (six rgb(a) f32 slots
+/// per cell, sweep.wgsl `CUBE_SLOTS`). The propagation's sum is the SH volume alone.
+fn accum_bytes(n: u32) -> u64 {
+    sh_volume_bytes(n) + 6 * 16 * (n as u64).pow(3)
+}
+
 /// Bytes of a per-cell f32 buffer of `per_cell` values (transmittance, face albedo) over
 /// `(n + 1)^3` cells: the last layer along each axis holds the volume's plus boundary faces.
 fn face_buffer_bytes(n: u32, per_cell: u64) -> u64 {
@@ -423,6 +454,8 @@ pub enum LpvError {
     SweepBins(u32),
     #[error("multiple bounces need the propagation transport (the sweep carries one bounce)")]
     SweepBounces,
+    #[error("lookup basis axes needs the sweep transport (the irradiance by axis is summed from its bins; the propagation has the SH lookup only)")]
+    AxesNeedSweep,
     #[error("temporal window {0} frames is out of range (0 to 256; 0 turns the sweep's jitter off)")]
     TemporalWindow(u32),
     #[error("{0} cascades is out of range (1 to {MAX_CASCADES})")]
@@ -546,8 +579,8 @@ pub struct Lpv {
     accum: wgpu::Buffer,
     buffer_bytes: u64,
     /// R, G, B and the luminance volume.
-    volume: [wgpu::Texture; 4],
-    volume_views: [wgpu::TextureView; 4],
+    volume: [wgpu::Texture; 5],
+    volume_views: [wgpu::TextureView; 5],
     /// A coarser cascade's second volume (`reference::cascade`).
     ring: Option<Ring>,
     /// Small point lights cached in the volume ([`Lpv::set_cached_lights`]); built on first use.
@@ -576,8 +609,8 @@ struct CachedLights {
 struct VolumeSet {
     a: wgpu::Buffer,
     accum: wgpu::Buffer,
-    volume: [wgpu::Texture; 4],
-    views: [wgpu::TextureView; 4],
+    volume: [wgpu::Texture; 5],
+    views: [wgpu::TextureView; 5],
 }
 
 impl VolumeSet {
@@ -587,19 +620,29 @@ impl VolumeSet {
         let buffer = |name: &str| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(&format!("{prefix}.{name}")),
-                size: sh_volume_bytes(n),
+                size: if name == "accum" && settings.transport == Transport::Sweep {
+                    accum_bytes(n)
+                } else {
+                    sh_volume_bytes(n)
+                },
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             })
         };
         let (a, accum) = (buffer("a"), buffer("accum"));
         let luminance_size = if settings.dampening { n } else { 1 };
-        let volume = ["r", "g", "b", "luminance"].map(|c| {
-            let size = if c == "luminance" { luminance_size } else { n };
+        // The sweep's irradiance by axis: six slabs of n cells along z (a texel without it).
+        let cube = if settings.transport == Transport::Sweep { n } else { 1 };
+        let volume = ["r", "g", "b", "luminance", "cube"].map(|c| {
+            let size = match c {
+                "luminance" => (luminance_size, luminance_size, luminance_size),
+                "cube" => (cube, cube, 6 * cube),
+                _ => (n, n, n),
+            };
             let dim = wgpu::TextureDimension::D3;
-            util::storage_texture_target_dim(device, &format!("{prefix}.{c}"), (size, size, size), VOLUME_FORMAT, dim)
+            util::storage_texture_target_dim(device, &format!("{prefix}.{c}"), size, VOLUME_FORMAT, dim)
         });
-        let views = [0, 1, 2, 3].map(|i| volume[i].create_view(&Default::default()));
+        let views = [0, 1, 2, 3, 4].map(|i| volume[i].create_view(&Default::default()));
         Self { a, accum, volume, views }
     }
 
@@ -642,7 +685,7 @@ impl TransportPass {
     fn new(
         device: &wgpu::Device,
         settings: &Settings,
-        volume: (&wgpu::Buffer, &wgpu::Buffer, &[wgpu::TextureView; 4]),
+        volume: (&wgpu::Buffer, &wgpu::Buffer, &[wgpu::TextureView; 5]),
         faces: &Faces,
     ) -> Self {
         let (a, accum, views) = volume;
@@ -689,12 +732,13 @@ impl TransportPass {
         }
     }
 
-    /// The sweep's resolve once more, when it blends with a history: after the cached lights
-    /// added to the sum (it reads the history the last frame wrote, so running it twice writes
-    /// the same).
+    /// The sweep's resolves once more after the cached lights added to the sum: the SH's when
+    /// it blends with a history (it reads the history the last frame wrote, so running it twice
+    /// writes the same), the irradiance by axis's always (the lights' resolve writes the SH
+    /// textures only).
     fn resolve_history(&self, pass: &mut wgpu::ComputePass) {
         if let Self::Sweep(s) = self {
-            s.dispatch_resolve_with_history(pass);
+            s.dispatch_resolve_after_lights(pass);
         }
     }
 
@@ -777,10 +821,13 @@ impl Lpv {
             device,
             width,
             height,
-            settings.dampening,
-            settings.lookup_offset_cells,
-            settings.lookup_in_front,
-            settings.cascades > 1,
+            apply::ApplyRule {
+                dampening: settings.dampening,
+                lookup_offset: settings.lookup_offset_cells,
+                in_front: settings.lookup_in_front,
+                cascaded: settings.cascades > 1,
+                axes: settings.lookup_basis == LookupBasis::Axes,
+            },
         );
         // Sides rsm_size >> k down to one VPL: injection_resolution >> k >= 1.
         let levels = settings.injection_resolution.trailing_zeros() as usize + 1;
@@ -1020,11 +1067,12 @@ impl Lpv {
                 mapped_at_creation: false,
             });
             let (n, lum) = (self.settings.grid_resolution, self.settings.dampening);
+            let axes = self.settings.transport == Transport::Sweep;
             let (mut main, mut ring) = match self.lights.take() {
                 Some(old) => (old.main, old.ring),
                 None => (
-                    lights::LightPass::new(device, n, lum),
-                    self.ring.is_some().then(|| lights::LightPass::new(device, n, lum)),
+                    lights::LightPass::new(device, n, lum, axes),
+                    self.ring.is_some().then(|| lights::LightPass::new(device, n, lum, axes)),
                 ),
             };
             main.bind(device, &buffer, &self.accum, &self.volume_views);
@@ -1339,7 +1387,8 @@ impl Lpv {
         &self.a
     }
 
-    /// The accumulated volume before the resolve, same layout, f32.
+    /// The accumulated volume before the resolve, same layout, f32; with the sweep followed by
+    /// its irradiance by axis, `[slot][cell]` rgb(a) f32 (see [`Lpv::axis_irradiance_texture`]).
     pub fn accumulation_buffer(&self) -> &wgpu::Buffer {
         &self.accum
     }
@@ -1380,6 +1429,13 @@ impl Lpv {
     /// The textures behind [`LpvOutputs::volume`], for readback.
     pub fn volume_textures(&self) -> [&wgpu::Texture; 3] {
         [&self.volume[0], &self.volume[1], &self.volume[2]]
+    }
+
+    /// The sweep's irradiance by axis as `lpv.apply` reads it ([`LookupBasis::Axes`]):
+    /// `Rgba16Float`, `n x n x 6n`, slab `s` (slots `+x, -x, +y, -y, +z, -z`) at `z + s n`, rgb
+    /// (`reference::AxisGrid`); a texel of 1 x 1 x 6 without the sweep.
+    pub fn axis_irradiance_texture(&self) -> &wgpu::Texture {
+        &self.volume[4]
     }
 
     /// The downsampled VPL images that injection reads: position, normal, flux (`Rgba32Float`).

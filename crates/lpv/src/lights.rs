@@ -138,7 +138,9 @@ pub(crate) struct LightPass {
 }
 
 impl LightPass {
-    pub fn new(device: &wgpu::Device, resolution: u32, luminance: bool) -> Self {
+    /// `axes`: the sum holds the sweep's irradiance by axis after the SH, which the lights add
+    /// to too.
+    pub fn new(device: &wgpu::Device, resolution: u32, luminance: bool, axes: bool) -> Self {
         use crate::propagate::VOLUME_FORMAT;
         let module =
             util::shader(device, "lpv.lights", &format!("{}\n{}", util::ATOMIC_F32_WGSL, include_str!("lights.wgsl")));
@@ -156,7 +158,7 @@ impl LightPass {
                 util::storage_texture(6, VOLUME_FORMAT, d3),
             ],
         );
-        let constants = [("LUMINANCE_VOLUME", luminance as u32 as f64)];
+        let constants = [("LUMINANCE_VOLUME", luminance as u32 as f64), ("AXES", axes as u32 as f64)];
         let inject = util::compute_pipeline_with(device, "lpv.lights", &module, "inject_lights", &layout, &constants);
         let resolve =
             util::compute_pipeline_with(device, "lpv.lights.resolve", &module, "resolve", &layout, &constants);
@@ -189,7 +191,7 @@ impl LightPass {
         device: &wgpu::Device,
         lights: &wgpu::Buffer,
         accum: &wgpu::Buffer,
-        views: &[wgpu::TextureView; 4],
+        views: &[wgpu::TextureView; 5],
     ) {
         let tex = |i: usize| wgpu::BindingResource::TextureView(&views[i]);
         self.group = Some(util::bind_group(
@@ -285,6 +287,7 @@ mod tests {
         let side = reference::FOOTPRINT_SIDE;
         assert!(wgsl.contains(&format!("const SIDE: u32 = {side}u;")));
         assert!(wgsl.contains(&format!("var<workgroup> shape: array<atomic<i32>, {}>;", 4 * side.pow(3))));
+        assert!(wgsl.contains(&format!("var<workgroup> axes_shape: array<atomic<i32>, {}>;", 6 * side.pow(3))));
         assert!(wgsl.contains(&format!("const SHELLS: u32 = {}u;", reference::SHELLS)));
         assert_eq!(reference::PAIR_SETS.iter().sum::<usize>(), DIRECTION_SLOTS);
         assert!(wgsl.contains(&format!("array<vec4<f32>, {DIRECTION_SLOTS}>")));

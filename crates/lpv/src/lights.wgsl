@@ -57,6 +57,13 @@ const UNIT: f32 = 268435456.0;
 const WINDOW_MEAN: f32 = 0.8;
 
 var<workgroup> shape: array<atomic<i32>, 864>;
+// The irradiance-by-axis shape (reference::lights::rule_axes_shape): per footprint cell the six
+// slots +x, -x, +y, -y, +z, -z of sum max(0, -w.m) / samples, fixed point (at most 1 a slot).
+var<workgroup> axes_shape: array<atomic<i32>, 1296>;
+
+// The transports' sum: the SH volume's three channels, then the irradiance by axis (sweep.wgsl,
+// CUBE_SLOTS slabs of rgb(a) f32 per cell).
+override AXES: bool = false;
 
 // `count` of the light's `samples` samples, of direction w, in cell `c` of a footprint of
 // `side`^3 cells.
@@ -70,6 +77,15 @@ fn add_run(c: vec3<i32>, count: u32, w: vec3<f32>, side: u32, samples: f32) {
     atomicAdd(&shape[i + 1u], i32(q.y));
     atomicAdd(&shape[i + 2u], i32(q.z));
     atomicAdd(&shape[i + 3u], i32(q.w));
+    if AXES {
+        // Light travelling along w reaches the normal -sign(w_i) e_i of each axis.
+        let a = (u32(c.x) + side * (u32(c.y) + side * u32(c.z))) * 6u;
+        let m = round(abs(w) * (f32(count) * UNIT / samples));
+        let s = vec3<u32>(w > vec3<f32>(0.0));
+        atomicAdd(&axes_shape[a + s.x], i32(m.x));
+        atomicAdd(&axes_shape[a + 2u + s.y], i32(m.y));
+        atomicAdd(&axes_shape[a + 4u + s.z], i32(m.z));
+    }
 }
 
 @compute @workgroup_size(64, 1, 1)
@@ -87,6 +103,11 @@ fn inject_lights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation
     let used = side * side * side;
     for (var i = t; i < used * 4u; i += THREADS) {
         atomicStore(&shape[i], 0);
+    }
+    if AXES {
+        for (var i = t; i < used * 6u; i += THREADS) {
+            atomicStore(&axes_shape[i], 0);
+        }
     }
     workgroupBarrier();
     // The direction set: P >= 32 (R / h)^2 (reference::lights::direction_pairs_for).
@@ -135,7 +156,23 @@ fn inject_lights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation
             f32(atomicLoad(&shape[4u * i + 3u])),
         );
         let cell = base + vec3<i32>(vec3<u32>(i % side, (i / side) % side, i / (side * side)));
-        if all(q == vec4<f32>(0.0)) || !grid_contains(g, cell) {
+        if !grid_contains(g, cell) {
+            continue;
+        }
+        if AXES {
+            let cube = (3u * g.cell_count + grid_index(g, cell)) * 4u;
+            for (var slot = 0u; slot < 6u; slot++) {
+                let m = f32(atomicLoad(&axes_shape[i * 6u + slot]));
+                if m == 0.0 {
+                    continue;
+                }
+                let at = cube + slot * g.cell_count * 4u;
+                atomic_add_f32(at, m * scale.x);
+                atomic_add_f32(at + 1u, m * scale.y);
+                atomic_add_f32(at + 2u, m * scale.z);
+            }
+        }
+        if all(q == vec4<f32>(0.0)) {
             continue;
         }
         let o = grid_index(g, cell) * 4u;

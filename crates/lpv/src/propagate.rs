@@ -147,7 +147,7 @@ impl Propagate {
         config: PropagateConfig,
         a: &wgpu::Buffer,
         accum: &wgpu::Buffer,
-        volume: &[wgpu::TextureView; 4],
+        volume: &[wgpu::TextureView; 5],
         transmittance: &wgpu::Buffer,
         face_albedo: &wgpu::Buffer,
     ) -> Self {

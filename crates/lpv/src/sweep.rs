@@ -194,6 +194,9 @@ pub(crate) struct Sweep {
     groups: [wgpu::BindGroup; 2],
     /// The resolve's: reading history `[x, y]` and writing the other.
     resolve_groups: [wgpu::BindGroup; 2],
+    /// The irradiance by axis into its texture (`volume[4]`), with the same history parity.
+    resolve_cube: wgpu::ComputePipeline,
+    cube_groups: [wgpu::BindGroup; 2],
     params: wgpu::Buffer,
     steps: wgpu::Buffer,
     step_stride: u64,
@@ -224,7 +227,7 @@ impl Sweep {
         luminance: bool,
         injected: &wgpu::Buffer,
         accum: &wgpu::Buffer,
-        volume: &[wgpu::TextureView; 4],
+        volume: &[wgpu::TextureView; 5],
         transmittance: &wgpu::Buffer,
         faces: &wgpu::Buffer,
     ) -> Self {
@@ -282,6 +285,26 @@ impl Sweep {
         let slice = util::compute_pipeline_with(device, "lpv.sweep.slice", &module, "sweep_slice", &layout, &constants);
         let resolve =
             util::compute_pipeline_with(device, "lpv.sweep.resolve", &module, "resolve", &resolve_layout, &constants);
+        let cube_layout = util::layout(
+            device,
+            "lpv.sweep.resolve_cube",
+            &[
+                util::params(0),
+                util::storage(3, false),
+                util::params(12),
+                util::storage(13, true),
+                util::storage(14, false),
+                util::storage_texture(15, crate::VOLUME_FORMAT, d3),
+            ],
+        );
+        let resolve_cube = util::compute_pipeline_with(
+            device,
+            "lpv.sweep.resolve_cube",
+            &module,
+            "resolve_cube",
+            &cube_layout,
+            &constants,
+        );
         let params = {
             use wgpu::util::DeviceExt;
             let grid: GridUniform = bytemuck::Zeroable::zeroed();
@@ -383,6 +406,25 @@ impl Sweep {
             resolve_group("lpv.sweep.resolve.x_to_y", &history[0], &history[1]),
             resolve_group("lpv.sweep.resolve.y_to_x", &history[1], &history[0]),
         ];
+        let cube_group = |label: &str, src: &wgpu::Buffer, dst: &wgpu::Buffer| {
+            util::bind_group(
+                device,
+                label,
+                &cube_layout,
+                &[
+                    (0, params.as_entire_binding()),
+                    (3, accum.as_entire_binding()),
+                    (12, temporal.as_entire_binding()),
+                    (13, src.as_entire_binding()),
+                    (14, dst.as_entire_binding()),
+                    (15, wgpu::BindingResource::TextureView(&volume[4])),
+                ],
+            )
+        };
+        let cube_groups = [
+            cube_group("lpv.sweep.resolve_cube.x_to_y", &history[0], &history[1]),
+            cube_group("lpv.sweep.resolve_cube.y_to_x", &history[1], &history[0]),
+        ];
         let tables =
             if window > 0 { (0..reference::JITTER_PERIOD).map(|f| jittered_table(k, f)).collect() } else { Vec::new() };
         Self {
@@ -390,6 +432,8 @@ impl Sweep {
             resolve,
             groups,
             resolve_groups,
+            resolve_cube,
+            cube_groups,
             params,
             steps,
             step_stride,
@@ -475,12 +519,24 @@ impl Sweep {
         let parity = self.temporal_state.lock().map_or(0, |t| t.parity);
         pass.set_bind_group(0, &self.resolve_groups[parity], &[]);
         pass.dispatch_workgroups(util::workgroups(n, 8), util::workgroups(n, 4), util::workgroups(n, 2));
+        self.dispatch_resolve_cube(pass, parity);
     }
 
-    /// The resolve again, when it blends with a history (see `TransportPass::resolve_history`).
-    pub fn dispatch_resolve_with_history(&self, pass: &mut wgpu::ComputePass) {
+    fn dispatch_resolve_cube(&self, pass: &mut wgpu::ComputePass, parity: usize) {
+        let n = self.resolution;
+        pass.set_pipeline(&self.resolve_cube);
+        pass.set_bind_group(0, &self.cube_groups[parity], &[]);
+        pass.dispatch_workgroups(util::workgroups(n, 8), util::workgroups(n, 4), util::workgroups(n, 2));
+    }
+
+    /// The resolves again after the cached lights added to the sum (see
+    /// `TransportPass::resolve_history`): both when they blend with a history; otherwise the
+    /// lights' own resolve wrote the SH textures, and only the irradiance by axis is left.
+    pub fn dispatch_resolve_after_lights(&self, pass: &mut wgpu::ComputePass) {
         if self.window > 0 {
             self.dispatch_resolve(pass);
+        } else {
+            self.dispatch_resolve_cube(pass, 0);
         }
     }
 
@@ -496,7 +552,7 @@ impl Sweep {
 /// without.
 pub(crate) fn history_bytes(n: u32, window: u32) -> u64 {
     if window > 0 {
-        crate::sh_volume_bytes(n)
+        crate::accum_bytes(n)
     } else {
         16
     }

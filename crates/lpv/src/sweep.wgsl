@@ -94,6 +94,14 @@ fn emitted_into(l: vec4<f32>, band1: f32, basis: vec4<f32>) -> f32 {
 @group(0) @binding(12) var<storage, read> temporal: Temporal;
 @group(0) @binding(13) var<storage, read> history_in: array<vec4<f32>>;
 @group(0) @binding(14) var<storage, read_write> history_out: array<vec4<f32>>;
+// The resolve_cube's: the irradiance by axis (CUBE_SLOTS slabs of n cells along z, rgb).
+@group(0) @binding(15) var out_cube: texture_storage_3d<rgba16float, write>;
+
+// The irradiance by axis (the ambient cube; reference::sweep::AxisIrradiance) follows the three
+// SH channels in accum and the history: [slot][cell] rgb(a) f32, slots +x, -x, +y, -y, +z, -z,
+// the irradiance on a surface of that normal, from the bins' radiance with the exact clamped
+// cosine (each bin lies on one side of every axis plane: k is even).
+const CUBE_SLOTS: u32 = 6u;
 
 // The cell at slice s along axis and (i, j) along e1, e2 (-1 to n: the border too).
 fn cell_at_signed(axis: u32, s: u32, ij: vec2<i32>) -> vec3<i32> {
@@ -250,6 +258,16 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
         var acc_r = vec4<f32>(0.0);
         var acc_g = vec4<f32>(0.0);
         var acc_b = vec4<f32>(0.0);
+        // The irradiance by axis this face's bins give: along the sweep's axis, where all of
+        // them travel one way, one slot (the normal facing them); along e1 and e2 the slots
+        // of both signs (p: the normal +e, m: -e).
+        let e1 = (axis + 1u) % 3u;
+        let e2 = (axis + 2u) % 3u;
+        var e_a = vec3<f32>(0.0);
+        var e_1p = vec3<f32>(0.0);
+        var e_1m = vec3<f32>(0.0);
+        var e_2p = vec3<f32>(0.0);
+        var e_2m = vec3<f32>(0.0);
         for (var b = 0u; b < kk; b++) {
             let bin = params.bins[(axis * 2u + side) * kk + b];
             let base = (side * kk + b) * slice;
@@ -286,6 +304,18 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             // arrived (reference::sweep::own_light_unoccluded_share).
             let share = unoccluded_share((axis * 2u + side) * kk + b, axis, 1.0 - 2.0 * f32(side), facing, facing_unit);
             next[base + id.x + (n + 2u) * id.y] = vec4<f32>(leaving * arriving + (share + (1.0 - share) * leaving) * emitted, 0.0);
+            // What reaches a surface in this cell from this bin: what arrived, and the cell's own
+            // light in the bin (its flux over the bin's solid angle, its mean radiance: `emitted`
+            // times projected / solid angle, the solid angle basis.x / SH_C0), times
+            // int_bin max(0, -w.m) dw for each axis normal m (reference::sweep::axis_weights).
+            let l = arriving + emitted * (SH_C0 / (bin.basis.x * bin.inv_projected));
+            // int_bin w dw in world xyz (the band-1 basis is SH_C1 (y, z, x) of it).
+            let iw = vec3<f32>(bin.basis.w, bin.basis.y, bin.basis.z) / SH_C1;
+            e_a += l * abs(iw[axis]);
+            e_1p += l * max(-iw[e1], 0.0);
+            e_1m += l * max(iw[e1], 0.0);
+            e_2p += l * max(-iw[e2], 0.0);
+            e_2m += l * max(iw[e2], 0.0);
         }
         if !inside {
             continue;
@@ -295,16 +325,61 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
         // which runs first) writes injected + what arrived, every later visit adds.
         let later = n - 1u - slice_step.t;
         let first = axis == 0u && (slice_step.t < later || (slice_step.t == later && side == 0u));
+        // Slot 2 i is the normal +e_i, 2 i + 1 the normal -e_i; the plus face's light travels
+        // along +a and reaches the normal -a, the minus face's the normal +a.
+        let c0 = o + 3u * count;
+        let slot_a = c0 + (2u * axis + select(0u, 1u, side == 0u)) * count;
+        let slot_1 = c0 + 2u * e1 * count;
+        let slot_2 = c0 + 2u * e2 * count;
         if first {
             accum[o] = inj_r + acc_r;
             accum[o + count] = inj_g + acc_g;
             accum[o + 2u * count] = inj_b + acc_b;
+            // The first visit is along x: its other x slot starts at zero too.
+            accum[c0 + (2u * axis + select(1u, 0u, side == 0u)) * count] = vec4<f32>(0.0);
+            accum[slot_a] = vec4<f32>(e_a, 0.0);
+            accum[slot_1] = vec4<f32>(e_1p, 0.0);
+            accum[slot_1 + count] = vec4<f32>(e_1m, 0.0);
+            accum[slot_2] = vec4<f32>(e_2p, 0.0);
+            accum[slot_2 + count] = vec4<f32>(e_2m, 0.0);
         } else {
             accum[o] += acc_r;
             accum[o + count] += acc_g;
             accum[o + 2u * count] += acc_b;
+            accum[slot_a] += vec4<f32>(e_a, 0.0);
+            accum[slot_1] += vec4<f32>(e_1p, 0.0);
+            accum[slot_1 + count] += vec4<f32>(e_1m, 0.0);
+            accum[slot_2] += vec4<f32>(e_2p, 0.0);
+            accum[slot_2 + count] += vec4<f32>(e_2m, 0.0);
         }
     }
+}
+
+// `current` (this frame's sum of cell id in the slab starting at `slab` of accum's layout)
+// blended with the history
+// (reference::sweep::temporal_blend): the previous volume read trilinearly at id plus
+// `temporal.offset` cells, and `temporal.alpha` of the difference to `current` added; a read
+// that needs a cell outside the previous volume (with a non-zero weight) leaves `current` alone.
+fn blended_with_history(id: vec3<u32>, slab: u32, current: vec4<f32>) -> vec4<f32> {
+    let n = params.grid.resolution;
+    let p = vec3<f32>(id) + temporal.offset;
+    let p0 = floor(p);
+    let f = p - p0;
+    var h = vec4<f32>(0.0);
+    for (var corner = 0u; corner < 8u; corner++) {
+        let d = vec3<u32>(corner & 1u, (corner >> 1u) & 1u, corner >> 2u);
+        let wv = select(1.0 - f, f, d == vec3<u32>(1u));
+        let w = wv.x * wv.y * wv.z;
+        if w == 0.0 {
+            continue;
+        }
+        let c = vec3<i32>(p0) + vec3<i32>(d);
+        if any(c < vec3<i32>(0)) || any(c >= vec3<i32>(i32(n))) {
+            return current;
+        }
+        h += w * history_in[slab + grid_index(params.grid, c)];
+    }
+    return h + temporal.alpha * (current - h);
 }
 
 // The sum, blended with the history when TEMPORAL, into the filterable textures.
@@ -321,37 +396,9 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     var b = accum[o + 2u * count];
     if TEMPORAL {
         if temporal.alpha < 1.0 {
-            // Trilinear in the previous volume; a read that needs a cell outside it (with a
-            // non-zero weight) leaves this frame's sum alone.
-            let p = vec3<f32>(id) + temporal.offset;
-            let p0 = floor(p);
-            let f = p - p0;
-            var hr = vec4<f32>(0.0);
-            var hg = vec4<f32>(0.0);
-            var hb = vec4<f32>(0.0);
-            var inside = true;
-            for (var corner = 0u; corner < 8u; corner++) {
-                let d = vec3<u32>(corner & 1u, (corner >> 1u) & 1u, corner >> 2u);
-                let wv = select(1.0 - f, f, d == vec3<u32>(1u));
-                let w = wv.x * wv.y * wv.z;
-                if w == 0.0 {
-                    continue;
-                }
-                let c = vec3<i32>(p0) + vec3<i32>(d);
-                if any(c < vec3<i32>(0)) || any(c >= vec3<i32>(i32(n))) {
-                    inside = false;
-                    continue;
-                }
-                let h = grid_index(params.grid, c);
-                hr += w * history_in[h];
-                hg += w * history_in[h + count];
-                hb += w * history_in[h + 2u * count];
-            }
-            if inside {
-                r = hr + temporal.alpha * (r - hr);
-                g = hg + temporal.alpha * (g - hg);
-                b = hb + temporal.alpha * (b - hb);
-            }
+            r = blended_with_history(id, 0u, r);
+            g = blended_with_history(id, count, g);
+            b = blended_with_history(id, 2u * count, b);
         }
         history_out[o] = r;
         history_out[o + count] = g;
@@ -362,5 +409,28 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     textureStore(out_b, id, b);
     if LUMINANCE_VOLUME {
         textureStore(out_l, id, LUMINANCE.r * r + LUMINANCE.g * g + LUMINANCE.b * b);
+    }
+}
+
+// The irradiance by axis, blended with its history like the SH in `resolve`, into the slabs of
+// out_cube (slot s at z + s n).
+@compute @workgroup_size(8, 4, 2)
+fn resolve_cube(@builtin(global_invocation_id) id: vec3<u32>) {
+    let n = params.grid.resolution;
+    if any(id >= vec3<u32>(n)) {
+        return;
+    }
+    let count = params.grid.cell_count;
+    let o = grid_index(params.grid, vec3<i32>(id));
+    for (var slot = 0u; slot < CUBE_SLOTS; slot++) {
+        let at = (3u + slot) * count;
+        var e = accum[at + o];
+        if TEMPORAL {
+            if temporal.alpha < 1.0 {
+                e = blended_with_history(id, at, e);
+            }
+            history_out[at + o] = e;
+        }
+        textureStore(out_cube, id + vec3<u32>(0u, 0u, slot * n), e);
     }
 }

@@ -278,7 +278,8 @@ fn unorm16s(bytes: &[u8]) -> Vec<f64> {
 
 fn compare_grid(got: &[f32], want: &ShGrid, rel: f64, what: &str) {
     let cells = want.cells.len();
-    assert_eq!(got.len(), 12 * cells);
+    // A transport's sum: the SH, then the sweep's irradiance by axis (compare_axes).
+    assert!(got.len() == 12 * cells || got.len() == 36 * cells, "{what}: {} floats for {cells} cells", got.len());
     let max = want.cells.iter().flat_map(|c| c.iter().flatten()).fold(0.0f64, |a, v| a.max(v.abs()));
     assert!(max > 0.0, "{what}: the reference is all zero, the test checks nothing");
     for (cell, sh) in want.cells.iter().enumerate() {
@@ -297,6 +298,49 @@ fn compare_grid(got: &[f32], want: &ShGrid, rel: f64, what: &str) {
 
 fn read_volume(ctx: &GpuContext, lpv: &Lpv) -> ShGrid {
     read_channels(ctx, lpv.settings().grid_resolution, lpv.volume_textures())
+}
+
+/// The irradiance by axis after the SH in a sweep's sum (`[slot][cell]` rgb(a) f32), or in its
+/// texture's six slabs, against `want`, within `rel` of its largest value.
+fn compare_axes(got: &[f32], want: &reference::AxisGrid, rel: f64, what: &str) {
+    let cells = want.cells.len();
+    assert_eq!(got.len(), 24 * cells, "{what}");
+    let max = want.cells.iter().flat_map(|c| c.iter().flatten()).fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(max > 0.0, "{what}: the reference is all zero, the test checks nothing");
+    for (cell, slots) in want.cells.iter().enumerate() {
+        for (s, slot) in slots.iter().enumerate() {
+            for ch in 0..3 {
+                let g = got[(s * cells + cell) * 4 + ch] as f64;
+                assert!(
+                    (g - slot[ch]).abs() <= rel * max,
+                    "{what}: cell {cell} slot {s} channel {ch}: GPU {g} CPU {} (largest {max})",
+                    slot[ch]
+                );
+            }
+        }
+    }
+}
+
+/// The sum's irradiance by axis (after the SH's `12 n^3` floats).
+fn axes_part(sum: &[f32], n: u32) -> &[f32] {
+    &sum[12 * (n as usize).pow(3)..]
+}
+
+/// The irradiance-by-axis texture as read back (`Lpv::axis_irradiance_texture`).
+fn read_axes(ctx: &GpuContext, lpv: &Lpv) -> reference::AxisGrid {
+    let n = lpv.settings().grid_resolution;
+    let texels = ctx.read_texture_f32(lpv.axis_irradiance_texture()).unwrap();
+    let cells = (n as usize).pow(3);
+    assert_eq!(texels.len(), 24 * cells);
+    let mut g = reference::AxisGrid::zeros(n);
+    for (cell, slots) in g.cells.iter_mut().enumerate() {
+        for (s, slot) in slots.iter_mut().enumerate() {
+            for ch in 0..3 {
+                slot[ch] = texels[(s * cells + cell) * 4 + ch] as f64;
+            }
+        }
+    }
+    g
 }
 
 #[test]
@@ -516,23 +560,23 @@ fn resolved_volume_is_the_same_at_1_cm_and_10_m_cells() {
 
 #[test]
 fn application_matches_cpu() {
-    application_matches_cpu_with(false, 11, 0.0, false);
-    application_matches_cpu_with(false, 13, 0.5, false);
+    application_matches_cpu_with(false, 11, 0.0, false, false);
+    application_matches_cpu_with(false, 13, 0.5, false, false);
 }
 
 /// The dampening's factor is a ratio of three lookups, each off by up to the hardware's
 /// trilinear weight rounding; where it is below one the tolerance adds 5 % of the radiance.
 #[test]
 fn damped_application_matches_cpu() {
-    application_matches_cpu_with(true, 12, 0.5, false);
+    application_matches_cpu_with(true, 12, 0.5, false, false);
 }
 
 /// The lookup over the cells in front of each surface's plane (`Settings::lookup_in_front`),
 /// with and without the dampening, against `reference::sample_in_front`.
 #[test]
 fn in_front_application_matches_cpu() {
-    application_matches_cpu_with(false, 14, 0.5, true);
-    application_matches_cpu_with(true, 15, 0.5, true);
+    application_matches_cpu_with(false, 14, 0.5, true, false);
+    application_matches_cpu_with(true, 15, 0.5, true, false);
 }
 
 /// Whether a lookup at `q` for the surface at `p` with normal `n` has a cell centre within
@@ -547,7 +591,17 @@ fn near_tie(grid: &GridPlacement, q: DVec3, p: DVec3, n: DVec3) -> bool {
     })
 }
 
-fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, in_front: bool) {
+/// The lookup of the sweep's irradiance by axis (`LookupBasis::Axes`), plain and over the
+/// cells in front, with the dampening too, against `reference::indirect_radiance_by_axis`.
+#[test]
+fn axis_application_matches_cpu() {
+    application_matches_cpu_with(false, 16, 0.5, true, true);
+    application_matches_cpu_with(false, 17, 0.0, false, true);
+    application_matches_cpu_with(true, 18, 0.5, true, true);
+}
+
+/// `axes`: the volume is swept (two bins a face side, no jitter) and read by axis.
+fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, in_front: bool, axes: bool) {
     let ctx = gpu();
     let mut rng = Rand::seed_from_u64(seed);
     let n = 8;
@@ -614,6 +668,17 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, 
         lookup_in_front: in_front,
         ..Settings::preset(Preset::Paper)
     };
+    let settings = if axes {
+        Settings {
+            transport: lpv::Transport::Sweep,
+            sweep_bins: 2,
+            temporal_window: 0,
+            lookup_basis: lpv::LookupBasis::Axes,
+            ..settings
+        }
+    } else {
+        settings
+    };
     let lpv = Lpv::new(&ctx.device, &settings, 4, w, h).expect("valid settings");
     let gviews = [&depth_tex, &normal_tex, &albedo_tex].map(|t| t.create_view(&Default::default()));
     let bindings = lpv
@@ -628,6 +693,7 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, 
     ctx.check().expect("no validation errors");
 
     let vol = read_volume(&ctx, &lpv);
+    let by_axis = axes.then(|| read_axes(&ctx, &lpv));
     let got = ctx.read_texture_f32(lpv.indirect_texture()).unwrap();
     let (mut lit, mut damped, mut ties) = (0, 0, 0);
     for y in 0..h {
@@ -653,9 +719,18 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, 
                 ties += 1;
                 continue;
             }
-            let want = reference::indirect_radiance_with(&vol, &grid, surface, nrm, alb, settings.lookup_rule());
+            let (want, spread) = match &by_axis {
+                None => (
+                    reference::indirect_radiance_with(&vol, &grid, surface, nrm, alb, settings.lookup_rule()),
+                    corner_spread(&vol, &grid, p, nrm, alb),
+                ),
+                Some(a) => (
+                    reference::indirect_radiance_by_axis(&vol, a, &grid, surface, nrm, alb, settings.lookup_rule()),
+                    axes_corner_spread(a, &grid, p, nrm, alb),
+                ),
+            };
             let factor = if dampening { reference::dampening_factor(&vol, &grid, p, nrm) } else { 1.0 };
-            let mut tol = corner_spread(&vol, &grid, p, nrm, alb) / 16.0 + want.abs() * 1e-4 + DVec3::splat(1e-6);
+            let mut tol = spread / 16.0 + want.abs() * 1e-4 + DVec3::splat(1e-6);
             if factor < 1.0 {
                 damped += 1;
                 tol += 0.05 * want.abs() / factor.max(1e-3);
@@ -1138,7 +1213,16 @@ fn sweep_matches_cpu() {
         ctx.queue.submit([enc.finish()]);
         ctx.check().expect("no validation errors");
         let label = format!("sweep n {n} k {k} occluded {occluded}");
-        compare_grid(&f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap()), &want, 1e-5, &label);
+        let sum = f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap());
+        compare_grid(&sum, &want, 1e-5, &label);
+        // The irradiance by axis beside it, in the sum and in its texture (half precision).
+        let axes = reference::sweep::sweep_axes(&input, k, occluded.then_some(occlusion));
+        compare_axes(axes_part(&sum, n), &axes, 1e-5, &format!("{label}, by axis"));
+        let texture = read_axes(&ctx, &lpv);
+        let flat: Vec<f32> = (0..6)
+            .flat_map(|s| texture.cells.iter().flat_map(move |c| [c[s][0] as f32, c[s][1] as f32, c[s][2] as f32, 0.0]))
+            .collect();
+        compare_axes(&flat, &axes, 2e-3, &format!("{label}, by axis, texture"));
         // The resolved textures hold the same sum, in half precision.
         let textures = read_volume(&ctx, &lpv);
         let flat: Vec<f32> =
@@ -1200,6 +1284,7 @@ fn sweep_with_temporal_jitter_matches_cpu() {
         (glam::Vec3::new(1.0, 0.5, 0.0), 0.25),
     ];
     let mut blended: Option<ShGrid> = None;
+    let mut blended_axes: Option<reference::AxisGrid> = None;
     let mut last_offset = glam::Vec3::ZERO;
     let mut sums: Vec<ShGrid> = Vec::new();
     for (f, &(offset, alpha)) in frames.iter().enumerate() {
@@ -1215,7 +1300,11 @@ fn sweep_with_temporal_jitter_matches_cpu() {
         let current =
             reference::sweep::sweep_along(&input, &bins, Some(reference::sweep::dither_phase(f as u32)), None);
         let label = format!("temporal sweep frame {f}");
-        compare_grid(&f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap()), &current, 1e-5, &label);
+        let sum = f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap());
+        compare_grid(&sum, &current, 1e-5, &label);
+        let current_axes =
+            reference::sweep::sweep_axes_along(&input, &bins, Some(reference::sweep::dither_phase(f as u32)), None);
+        compare_axes(axes_part(&sum, n), &current_axes, 1e-5, &format!("{label}, by axis"));
         let move_cells = (offset - last_offset).as_dvec3();
         last_offset = offset;
         let want = match &blended {
@@ -1226,8 +1315,18 @@ fn sweep_with_temporal_jitter_matches_cpu() {
         let flat: Vec<f32> =
             (0..3).flat_map(|ch| textures.cells.iter().flat_map(move |c| c[ch].map(|v| v as f32))).collect();
         compare_grid(&flat, &want, 2e-3, &format!("{label}, blended textures"));
+        let want_axes = match &blended_axes {
+            None => current_axes.clone(),
+            Some(prev) => reference::sweep::temporal_blend_axes(prev, &current_axes, move_cells, alpha),
+        };
+        let texture = read_axes(&ctx, &lpv);
+        let flat: Vec<f32> = (0..6)
+            .flat_map(|s| texture.cells.iter().flat_map(move |c| [c[s][0] as f32, c[s][1] as f32, c[s][2] as f32, 0.0]))
+            .collect();
+        compare_axes(&flat, &want_axes, 2e-3, &format!("{label}, blended by axis"));
         sums.push(current);
         blended = Some(want);
+        blended_axes = Some(want_axes);
     }
     let diff = sums[0].cells.iter().zip(&sums[1].cells).map(|(a, b)| (a[0][0] - b[0][0]).abs()).fold(0.0, f64::max);
     assert!(diff > 0.01, "two frames of the jitter carried the light alike ({diff})");
@@ -1263,6 +1362,25 @@ fn read_channels(ctx: &GpuContext, n: u32, textures: [&wgpu::Texture; 3]) -> ShG
 /// The spread of the unclamped radiance over the eight cells a trilinear lookup at `p` blends:
 /// what the hardware's fixed-point trilinear weights can move the result by (times 1/16).
 fn corner_spread(vol: &ShGrid, grid: &GridPlacement, p: DVec3, nrm: DVec3, alb: DVec3) -> DVec3 {
+    spread_over_corners(grid, p, |c| {
+        let sh = vol.get(c).unwrap();
+        let e = DVec3::new(
+            lpv::sh::sh_irradiance(&sh[0], -nrm),
+            lpv::sh::sh_irradiance(&sh[1], -nrm),
+            lpv::sh::sh_irradiance(&sh[2], -nrm),
+        );
+        alb * e / std::f64::consts::PI
+    })
+}
+
+/// [`corner_spread`] of the irradiance by axis.
+fn axes_corner_spread(axes: &reference::AxisGrid, grid: &GridPlacement, p: DVec3, nrm: DVec3, alb: DVec3) -> DVec3 {
+    spread_over_corners(grid, p, |c| alb * reference::axis_irradiance(axes.get(c).unwrap(), nrm) / std::f64::consts::PI)
+}
+
+/// The largest minus the smallest of `radiance` over the eight cells a trilinear lookup at `p`
+/// blends (clamped into the volume).
+fn spread_over_corners(grid: &GridPlacement, p: DVec3, radiance: impl Fn(IVec3) -> DVec3) -> DVec3 {
     let n = grid.resolution as i32;
     let t = grid.grid_from_world(p) - DVec3::splat(0.5);
     let base = IVec3::new(t.x.floor() as i32, t.y.floor() as i32, t.z.floor() as i32);
@@ -1270,13 +1388,7 @@ fn corner_spread(vol: &ShGrid, grid: &GridPlacement, p: DVec3, nrm: DVec3, alb: 
     for corner in 0..8 {
         let c = (base + IVec3::new(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1))
             .clamp(IVec3::ZERO, IVec3::splat(n - 1));
-        let sh = vol.get(c).unwrap();
-        let e = DVec3::new(
-            lpv::sh::sh_irradiance(&sh[0], -nrm),
-            lpv::sh::sh_irradiance(&sh[1], -nrm),
-            lpv::sh::sh_irradiance(&sh[2], -nrm),
-        );
-        let r = alb * e / std::f64::consts::PI;
+        let r = radiance(c);
         lo = lo.min(r);
         hi = hi.max(r);
     }

@@ -107,6 +107,58 @@ fn read_textures(ctx: &GpuContext, textures: [&wgpu::Texture; 3]) -> Vec<f32> {
     textures.iter().flat_map(|t| ctx.read_texture_f32(t).unwrap()).collect()
 }
 
+/// With the sweep, the lights add to its irradiance by axis too (`reference::inject_axes`),
+/// and its texture is resolved again after them (no history here: the lights' own resolve
+/// writes the SH textures, the sweep's the axes').
+#[test]
+fn cached_lights_match_cpu_by_axis() {
+    let ctx = gpu();
+    let mut rng = Rand::seed_from_u64(32);
+    let n = 8;
+    let grid = GridPlacement { origin: Vec3::new(-1.0, 0.5, -0.25), cell_size: 0.25, resolution: n };
+    let s = Settings { transport: lpv::Transport::Sweep, sweep_bins: 2, temporal_window: 0, ..settings(n, 1) };
+    let mut lpv = Lpv::new(&ctx.device, &s, 4, 4, 4).unwrap();
+    let dummy = Dummy::new(&ctx);
+    let (dv, cv) = (dummy.depth.create_view(&Default::default()), dummy.color.create_view(&Default::default()));
+    let bindings = lpv.bind(&ctx.device, &[], &GBufferInputs { depth: &dv, normal: &cv, albedo: &cv }).unwrap();
+    let lights = random_lights(&mut rng, &grid, grid.cell_size, 60);
+    let list: Vec<CachedLight> = lights.iter().map(gpu_light).collect();
+    lpv.set_cached_lights(&ctx.device, &ctx.queue, &list).unwrap();
+    lpv.prepare(&ctx.queue, &bindings, &FrameParams { placement: grid, rsms: &[], world_from_clip: Mat4::IDENTITY })
+        .unwrap();
+    // Nothing injected: the sweep carries nothing, the sum is the lights'.
+    ctx.queue.write_buffer(lpv.injection_buffer(), 0, &vec![0u8; lpv.injection_buffer().size() as usize]);
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    lpv.encode_propagation(&mut enc, None);
+    ctx.queue.submit([enc.finish()]);
+    ctx.check().expect("no validation errors");
+    let sum = f32s(&ctx.read_buffer(lpv.accumulation_buffer()).unwrap());
+    let cells = (n as usize).pow(3);
+    let tol = sample_tolerance(&lights, grid.cell_size);
+    compare(&sum[..12 * cells], &reference::inject(&lights, &grid, None), tol, "SH with the sweep");
+    let want = reference::inject_axes(&lights, &grid, None);
+    let max = want.cells.iter().flat_map(|c| c.iter().flatten()).fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(max > 0.0, "the lights added nothing by axis: the test checks nothing");
+    // A sample's share of a slot is at most its whole weight, as band 1's is SH_C1 of it.
+    let tol_axes = tol / lpv::sh::SH_C1;
+    let texture = ctx.read_texture_f32(lpv.axis_irradiance_texture()).unwrap();
+    for (what, got, abs) in [("sum", &sum[12 * cells..], tol_axes), ("texture", &texture[..], tol_axes + 1e-3 * max)] {
+        assert_eq!(got.len(), 24 * cells, "{what}");
+        for (cell, slots) in want.cells.iter().enumerate() {
+            for (slot, w) in slots.iter().enumerate() {
+                for ch in 0..3 {
+                    let g = got[(slot * cells + cell) * 4 + ch] as f64;
+                    assert!(
+                        (g - w[ch]).abs() <= abs + 1e-5 * max,
+                        "by axis, {what}: cell {cell} slot {slot} channel {ch}: GPU {g} CPU {} (largest {max})",
+                        w[ch]
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn cached_lights_match_cpu() {
     let ctx = gpu();

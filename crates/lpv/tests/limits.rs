@@ -73,7 +73,7 @@ fn every_buffer_is_checked_against_the_adapter_before_allocation() {
     // The geometry volume grows with the RSMs bound: eight of them do not fit where one does
     // (with the propagation transport, whose largest buffers are smaller than the sweep's bin
     // transmittance, which outgrows eight RSMs' geometry volume).
-    let settings = Settings { transport: lpv::Transport::Propagation, ..settings };
+    let settings = Settings { transport: lpv::Transport::Propagation, lookup_basis: lpv::LookupBasis::Sh, ..settings };
     let (device, _) = device_with_buffer_limit(largest_buffer(&settings, &probe, 1).1);
     let eight = Lpv::check_limits(&device, &settings, 256, 64, 64, 8);
     assert!(

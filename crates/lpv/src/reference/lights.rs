@@ -19,7 +19,7 @@
 //! that at least five rays cross a cell at the range's distance. [`inject`] is that rule, tested against the integral by Sobol' sampling in
 //! (direction, distance).
 
-use super::ShGrid;
+use super::{AxisGrid, ShGrid};
 use crate::grid::GridPlacement;
 use crate::sh::{self, Sh4};
 use glam::{DVec3, IVec3};
@@ -149,6 +149,54 @@ pub fn inject(lights: &[PointLight], grid: &GridPlacement, hole: Option<&GridPla
             if let Some(i) = out.index(c) {
                 for ch in 0..3 {
                     sh::sh_add_scaled(&mut out.cells[i][ch], &shape, weight[ch]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The rule's irradiance-by-axis shape per cell (`sum c(w)` over the samples that fall in it,
+/// `c(w)_m = max(0, -w.m)` for the six axis normals `m` in [`AxisGrid`]'s order: a sample is
+/// light travelling along `w`), keyed by cell: [`rule_shape`]'s twin for
+/// [`crate::LookupBasis::Axes`].
+pub fn rule_axes_shape(light: &PointLight, grid: &GridPlacement) -> Vec<(IVec3, [f64; 6])> {
+    let mut cells: Vec<(IVec3, [f64; 6])> = Vec::new();
+    for (w, t) in rule_samples(direction_pairs_for(light.range, grid.cell_size as f64)) {
+        let c = grid.cell_of(light.position + w * (t * light.range));
+        let y: [f64; 6] = std::array::from_fn(|s| {
+            let v = w[s / 2];
+            if s % 2 == 0 {
+                (-v).max(0.0)
+            } else {
+                v.max(0.0)
+            }
+        });
+        match cells.iter_mut().find(|(k, _)| *k == c) {
+            Some((_, acc)) => acc.iter_mut().zip(y).for_each(|(a, v)| *a += v),
+            None => cells.push((c, y)),
+        }
+    }
+    cells
+}
+
+/// [`inject`]'s irradiance by axis: the same samples and weights through [`rule_axes_shape`].
+pub fn inject_axes(lights: &[PointLight], grid: &GridPlacement, hole: Option<&GridPlacement>) -> AxisGrid {
+    let mut out = AxisGrid::zeros(grid.resolution);
+    let n = grid.resolution as i32;
+    for light in lights {
+        if hole.is_some_and(|h| super::cascade::holds(h, light.position)) {
+            continue;
+        }
+        let weight = sample_weight(light, grid.cell_size as f64);
+        for (c, shape) in rule_axes_shape(light, grid) {
+            if c.cmplt(IVec3::ZERO).any() || c.cmpge(IVec3::splat(n)).any() {
+                continue;
+            }
+            let i = c.x as usize + grid.resolution as usize * (c.y as usize + grid.resolution as usize * c.z as usize);
+            for (slot, v) in out.cells[i].iter_mut().zip(shape) {
+                for ch in 0..3 {
+                    slot[ch] += v * weight[ch];
                 }
             }
         }

@@ -82,6 +82,81 @@ impl ShGrid {
     }
 }
 
+/// The irradiance by axis of a volume's cells (the ambient cube, [`crate::LookupBasis::Axes`]):
+/// per cell, per slot `+x, -x, +y, -y, +z, -z`, the irradiance (per channel, in the volume's
+/// radiance units times sr) on a surface facing that way, `int L(w) max(0, -w.m) dw` over the
+/// light `L` in the cell travelling in direction `w`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisGrid {
+    pub resolution: u32,
+    /// `[slot][channel]` per cell, in [`ShGrid`]'s cell order.
+    pub cells: Vec<[[f64; 3]; 6]>,
+}
+
+/// The slot of [`AxisGrid`] of the normal along `axis` (0, 1, 2) with sign `positive`.
+pub fn axis_slot(axis: usize, positive: bool) -> usize {
+    2 * axis + (!positive) as usize
+}
+
+impl AxisGrid {
+    pub fn zeros(resolution: u32) -> Self {
+        Self { resolution, cells: vec![[[0.0; 3]; 6]; (resolution as usize).pow(3)] }
+    }
+
+    pub fn get(&self, c: IVec3) -> Option<&[[f64; 3]; 6]> {
+        cell_index(self.resolution, c).map(|i| &self.cells[i])
+    }
+
+    /// The same numbers as two [`ShGrid`]s, slots `+x, -x, +y, -y` of each channel in the
+    /// first and `+z, -z, 0, 0` in the second: every linear read of a volume ([`sample_in_front`],
+    /// [`sample_trilinear_clamped`], [`sweep::temporal_blend`]) then reads them alike.
+    pub fn split(&self) -> (ShGrid, ShGrid) {
+        let mut a = ShGrid::zeros(self.resolution);
+        let mut b = ShGrid::zeros(self.resolution);
+        for ((cell, ca), cb) in self.cells.iter().zip(a.cells.iter_mut()).zip(b.cells.iter_mut()) {
+            for (ch, (sa, sb)) in ca.iter_mut().zip(cb.iter_mut()).enumerate() {
+                *sa = [cell[0][ch], cell[1][ch], cell[2][ch], cell[3][ch]];
+                *sb = [cell[4][ch], cell[5][ch], 0.0, 0.0];
+            }
+        }
+        (a, b)
+    }
+
+    /// [`AxisGrid::split`]'s inverse.
+    pub fn join(a: &ShGrid, b: &ShGrid) -> Self {
+        let mut out = Self::zeros(a.resolution);
+        for ((cell, ca), cb) in out.cells.iter_mut().zip(&a.cells).zip(&b.cells) {
+            for ch in 0..3 {
+                let (sa, sb) = (ca[ch], cb[ch]);
+                for (slot, v) in cell.iter_mut().zip([sa[0], sa[1], sa[2], sa[3], sb[0], sb[1]]) {
+                    slot[ch] = v;
+                }
+            }
+        }
+        out
+    }
+}
+
+fn cell_index(resolution: u32, c: IVec3) -> Option<usize> {
+    let n = resolution as i32;
+    (c.cmpge(IVec3::ZERO).all() && c.cmplt(IVec3::splat(n)).all())
+        .then(|| c.x as usize + resolution as usize * (c.y as usize + resolution as usize * c.z as usize))
+}
+
+/// The irradiance on a surface with unit normal `n` from a cell's (or a read's) irradiance by
+/// axis: `sum_i n_i^2 E(sign(n_i) e_i)`. Exact on the axis normals; for a uniform radiance exact
+/// on every normal (`sum n_i^2 = 1`); for light from one direction `w` off the axes it blends
+/// the axes' clamped cosines (docs/technique.md, "The irradiance by axis"). Never negative
+/// where the slots are not.
+pub fn axis_irradiance(cube: &[[f64; 3]; 6], n: DVec3) -> DVec3 {
+    let mut e = DVec3::ZERO;
+    for axis in 0..3 {
+        let slot = &cube[axis_slot(axis, n[axis] >= 0.0)];
+        e += n[axis] * n[axis] * DVec3::from_array(*slot);
+    }
+    e
+}
+
 /// Where a surfel's VPL is injected: moved off its surface so that it lands in a cell in front
 /// of the surface rather than in the cell the surface cuts (N.5.3, N.6.2).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -372,6 +447,16 @@ pub fn lookup_point(p: DVec3, n: DVec3, cell_size: f64, offset_cells: f64) -> DV
     p + n * (offset_cells * cell_size)
 }
 
+/// Where `rule` reads the volume of `resolution` cells for a surface at `p` with normal `n`
+/// ([`lookup_point`]); `None` for a surface outside the volume, which gets no light.
+fn rule_lookup_point(grid: &GridPlacement, resolution: u32, p: DVec3, n: DVec3, rule: LookupRule) -> Option<DVec3> {
+    let gc = grid.grid_from_world(p);
+    if gc.min_element() < 0.0 || gc.max_element() > resolution as f64 {
+        return None;
+    }
+    Some(lookup_point(p, n, grid.cell_size as f64, rule.offset_cells))
+}
+
 /// Indirect radiance (W m^-2 sr^-1) leaving a Lambertian surface at `p` with normal `n`.
 pub fn indirect_radiance(g: &ShGrid, grid: &GridPlacement, p: DVec3, n: DVec3, albedo: DVec3) -> DVec3 {
     indirect_radiance_with(g, grid, p, n, albedo, LookupRule::PAPER)
@@ -413,15 +498,94 @@ pub fn indirect_radiance_with(
     albedo: DVec3,
     rule: LookupRule,
 ) -> DVec3 {
-    let gc = grid.grid_from_world(p);
-    if gc.min_element() < 0.0 || gc.max_element() > g.resolution as f64 {
+    let Some(q) = rule_lookup_point(grid, g.resolution, p, n, rule) else {
         return DVec3::ZERO;
-    }
-    let q = lookup_point(p, n, grid.cell_size as f64, rule.offset_cells);
+    };
     let sh = if rule.in_front { sample_in_front(g, grid, q, p, n) } else { sample_trilinear_clamped(g, grid, q) };
     let e = irradiance(&sh, n);
     let factor = if rule.dampening && e.max_element() > 0.0 { dampening_factor(g, grid, q, n) } else { 1.0 };
     albedo * e * factor / PI
+}
+
+/// [`indirect_radiance_with`] from the irradiance by axis ([`crate::LookupBasis::Axes`]): the
+/// same point and cells of `rule`, the read's [`axis_irradiance`] (clamped at zero against
+/// rounding: a sum of non-negative slots is not negative); the dampening, where `rule` has it,
+/// from the SH volume `g` as before.
+pub fn indirect_radiance_by_axis(
+    g: &ShGrid,
+    axes: &AxisGrid,
+    grid: &GridPlacement,
+    p: DVec3,
+    n: DVec3,
+    albedo: DVec3,
+    rule: LookupRule,
+) -> DVec3 {
+    let Some(q) = rule_lookup_point(grid, axes.resolution, p, n, rule) else {
+        return DVec3::ZERO;
+    };
+    let (a, b) = axes.split();
+    let read = |v: &ShGrid| {
+        if rule.in_front {
+            sample_in_front(v, grid, q, p, n)
+        } else {
+            sample_trilinear_clamped(v, grid, q)
+        }
+    };
+    let (ra, rb) = (read(&a), read(&b));
+    let cube: [[f64; 3]; 6] =
+        std::array::from_fn(|s| std::array::from_fn(|ch| if s < 4 { ra[ch][s] } else { rb[ch][s - 4] }));
+    let e = axis_irradiance(&cube, n).max(DVec3::ZERO);
+    let factor = if rule.dampening && e.max_element() > 0.0 { dampening_factor(g, grid, q, n) } else { 1.0 };
+    albedo * e * factor / PI
+}
+
+#[cfg(test)]
+mod axis_tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The irradiance by axis of light from one direction `w` (radiance times solid angle `c`):
+    /// `c max(0, -w.m)` in each slot.
+    fn beam(w: DVec3, c: f64) -> [[f64; 3]; 6] {
+        std::array::from_fn(|s| {
+            let m = DVec3::AXES[s / 2] * if s % 2 == 0 { 1.0 } else { -1.0 };
+            [c * (-w.dot(m)).max(0.0); 3]
+        })
+    }
+
+    #[test]
+    fn the_axis_lookup_is_exact_on_the_axes_and_for_uniform_light() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        for _ in 0..200 {
+            let w = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+                .normalize();
+            let cube = beam(w, 2.0);
+            for m in [DVec3::X, DVec3::Y, DVec3::Z, DVec3::NEG_X, DVec3::NEG_Y, DVec3::NEG_Z] {
+                let e = axis_irradiance(&cube, m);
+                assert!((e.x - 2.0 * (-w.dot(m)).max(0.0)).abs() < 1e-12, "{w} on {m}: {e}");
+            }
+            // Uniform radiance L: pi L on every slot, and on every normal.
+            let n = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+                .normalize();
+            let uniform = [[PI * 0.7; 3]; 6];
+            assert!((axis_irradiance(&uniform, n).y - PI * 0.7).abs() < 1e-12);
+            // Light leaving a surface (travelling along its normal) adds nothing to it.
+            assert_eq!(axis_irradiance(&beam(n, 1.0), n), DVec3::ZERO);
+        }
+    }
+
+    #[test]
+    fn split_and_join_keep_every_slot() {
+        let mut g = AxisGrid::zeros(3);
+        for (i, c) in g.cells.iter_mut().enumerate() {
+            for (s, slot) in c.iter_mut().enumerate() {
+                *slot = [i as f64, s as f64, (i * s) as f64];
+            }
+        }
+        let (a, b) = g.split();
+        assert_eq!(AxisGrid::join(&a, &b), g);
+        assert_eq!(axis_slot(1, false), 3);
+    }
 }
 
 #[cfg(test)]

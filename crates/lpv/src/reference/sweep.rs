@@ -22,7 +22,7 @@
 //! Units as in the rest of the reference: the volume holds SH radiance `I / h^2`.
 
 use super::geometry::{face_blocking, FaceTransmittance, GeometryVolume};
-use super::ShGrid;
+use super::{AxisGrid, ShGrid};
 use crate::sh::{self, Sh4};
 use glam::{DVec2, DVec3, IVec3};
 
@@ -542,6 +542,68 @@ pub fn sweep_along(
     out
 }
 
+/// `int_bin max(0, -w.m) dw` for the six axis normals `m`, in [`AxisGrid`]'s slot order: what
+/// a surface facing `m` receives from a unit radiance in the bin. The bins of an even `k` have
+/// their edges on the axis planes, so each lies on one side of every one of them and the clamp
+/// can be taken of the integral: `max(0, -m . int_bin w dw)`, whose components are the bin's
+/// band-1 basis over `SH_C1` (exact, no quadrature of its own).
+pub fn axis_weights(bin: &SweepBin) -> [f64; 6] {
+    let mean = DVec3::new(bin.basis[3], bin.basis[1], bin.basis[2]) / sh::SH_C1;
+    std::array::from_fn(|s| {
+        let v = mean[s / 2];
+        if s % 2 == 0 {
+            (-v).max(0.0)
+        } else {
+            v.max(0.0)
+        }
+    })
+}
+
+/// The irradiance by axis of [`sweep`]'s volume (what the GPU's sweep sums beside the SH):
+/// per cell, what arrives in every bin ([`sweep_visiting`]) and the cell's own light in every
+/// bin (its flux [`emitted_into`] the bin over the bin's solid angle: the bin's mean radiance),
+/// each times [`axis_weights`]. Light that leaves a lit surface travels away from it and adds
+/// nothing to its slot, where two SH bands read it as `-pi / 12` of its strength in each band.
+pub fn sweep_axes(injected: &ShGrid, k: u32, occlusion: Option<SweepOcclusion>) -> AxisGrid {
+    sweep_axes_along(injected, &sweep_bins(k), None, occlusion)
+}
+
+/// [`sweep_axes`] along `bins` with the dither's `phase`, as [`sweep_along`].
+pub fn sweep_axes_along(
+    injected: &ShGrid,
+    bins: &[SweepBin],
+    phase: Option<u32>,
+    occlusion: Option<SweepOcclusion>,
+) -> AxisGrid {
+    let mut out = AxisGrid::zeros(injected.resolution);
+    let weights: Vec<[f64; 6]> = bins.iter().map(axis_weights).collect();
+    for (cell, own) in out.cells.iter_mut().zip(&injected.cells) {
+        for (bin, w) in bins.iter().zip(&weights) {
+            for ch in 0..3 {
+                let radiance = emitted_into(&own[ch], bin) / bin.solid_angle;
+                for s in 0..6 {
+                    cell[s][ch] += radiance * w[s];
+                }
+            }
+        }
+    }
+    sweep_visiting(injected, bins, phase, occlusion, |idx, bin, arriving| {
+        for (slot, w) in out.cells[idx].iter_mut().zip(axis_weights(bin)) {
+            for (v, l) in slot.iter_mut().zip(arriving) {
+                *v += l * w;
+            }
+        }
+    });
+    out
+}
+
+/// [`temporal_blend`] of the irradiance by axis (the GPU's resolve blends it alike).
+pub fn temporal_blend_axes(history: &AxisGrid, current: &AxisGrid, offset: DVec3, alpha: f64) -> AxisGrid {
+    let (ha, hb) = history.split();
+    let (ca, cb) = current.split();
+    AxisGrid::join(&temporal_blend(&ha, &ca, offset, alpha), &temporal_blend(&hb, &cb, offset, alpha))
+}
+
 /// [`sweep_along`]'s transport, handing each cell's arriving radiance per bin (rgb, what
 /// `sweep_along` adds times the bin's basis) to `visit(cell index, bin, radiance)` instead of
 /// summing it: for measures of the light by direction that two bands do not keep.
@@ -596,7 +658,7 @@ pub fn sweep_visiting(
 mod emission_tests {
     use super::*;
     use rand::{Rng, SeedableRng};
-    use std::f64::consts::TAU;
+    use std::f64::consts::{PI, TAU};
 
     /// One surface's VPLs in a cell: the clamped cosine lobe about `n`, as injection writes it.
     fn lobe(n: DVec3) -> Sh4 {
@@ -621,6 +683,72 @@ mod emission_tests {
             }
         }
         inside / all
+    }
+
+    /// The bins' axis weights are the clamped cosine's integrals over each bin (a 128^2
+    /// quadrature of `max(0, -w.m)` by solid angle) and sum to `pi` over the sphere.
+    #[test]
+    fn axis_weights_are_the_clamped_cosine_over_each_bin() {
+        let g = 128;
+        for k in [2, 4, 6] {
+            let bins = sweep_bins(k);
+            let mut total = [0.0; 6];
+            for b in &bins {
+                let w = axis_weights(b);
+                let mut want = [0.0; 6];
+                for x in 0..g {
+                    for y in 0..g {
+                        let u = -1.0 + 2.0 * (b.p as f64 + (x as f64 + 0.5) / g as f64) / k as f64;
+                        let v = -1.0 + 2.0 * (b.q as f64 + (y as f64 + 0.5) / g as f64) / k as f64;
+                        let r2 = 1.0 + u * u + v * v;
+                        let dw = (2.0 / (k as f64 * g as f64)).powi(2) / (r2 * r2.sqrt());
+                        let d = face_direction(b.axis, b.sign, u, v);
+                        for (s, acc) in want.iter_mut().enumerate() {
+                            let m = DVec3::AXES[s / 2] * if s % 2 == 0 { 1.0 } else { -1.0 };
+                            *acc += (-d.dot(m)).max(0.0) * dw;
+                        }
+                    }
+                }
+                for s in 0..6 {
+                    assert!(
+                        (w[s] - want[s]).abs() < 1e-4 * b.solid_angle,
+                        "k {k} bin {:?} slot {s}: {} against {}",
+                        b.direction,
+                        w[s],
+                        want[s]
+                    );
+                    total[s] += w[s];
+                }
+                // A bin reaches three slots, one per axis.
+                assert_eq!(w.iter().filter(|&&v| v > 0.0).count(), 3);
+            }
+            for t in total {
+                assert!((t - PI).abs() < 1e-9, "k {k}: {t}");
+            }
+        }
+    }
+
+    /// A lit floor's own VPLs (a lobe about +y in one cell of an empty volume) add nothing to
+    /// the floor's slot by axis, where two SH bands read them as negative irradiance; the slot
+    /// facing them gets their light, and nothing travels down to the cell below.
+    #[test]
+    fn a_surface_s_own_light_adds_nothing_to_its_slot() {
+        let n = 6;
+        let mut g = ShGrid::zeros(n);
+        let c = IVec3::new(2, 1, 3);
+        let i = g.index(c).unwrap();
+        g.cells[i] = [lobe(DVec3::Y), lobe(DVec3::Y), lobe(DVec3::Y)];
+        let sh_floor = sh::sh_irradiance(&sweep(&g, 4, None).cells[i][0], -DVec3::Y);
+        assert!(sh_floor < -0.1, "two bands: {sh_floor}");
+        let axes = sweep_axes(&g, 4, None);
+        let own = axes.cells[i];
+        // Zero up to the rounding of the lobe's alpha (1 - 1e-16 of a constant part).
+        assert!(own[super::super::axis_slot(1, true)][0].abs() < 1e-12);
+        assert!(own[super::super::axis_slot(1, false)][0] > 1.0);
+        // Above it, a ceiling-facing surface gets the light; below, the floor side gets none.
+        let above = axes.get(c + IVec3::Y).unwrap()[super::super::axis_slot(1, false)][0];
+        let below = axes.get(c - IVec3::Y).unwrap()[super::super::axis_slot(1, true)][0];
+        assert!(above > 0.1 && below.abs() < 1e-12, "{above} {below}");
     }
 
     #[test]
