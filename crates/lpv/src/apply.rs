@@ -189,6 +189,12 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_edge_tolerance_is_the_reference_s() {
+        let want = format!("const EDGE_TOLERANCE_CELLS: f32 = {};", crate::reference::EDGE_TOLERANCE_CELLS);
+        assert!(include_str!("apply.wgsl").contains(&want), "apply.wgsl lacks `{want}`");
+    }
+
+    #[test]
     fn uniforms_match_wgsl_layout() {
         use std::mem::offset_of;
         util::assert_wgsl_layout(

@@ -15,6 +15,8 @@ override IN_FRONT: bool = false;
 // single volume always had).
 override CASCADED: bool = false;
 const MAX_CASCADES: u32 = 8u;
+// reference::EDGE_TOLERANCE_CELLS.
+const EDGE_TOLERANCE_CELLS: f32 = 0.01;
 // Read the sweep's irradiance by axis (cube, ring_cube) instead of the SH volumes' irradiance
 // (reference::axis_irradiance).
 override CUBE: bool = false;
@@ -258,7 +260,11 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
     if d < 1.0 {
         let p = world_from_ndc(params.world_from_clip, texel_ndc(id.xy, size, d));
         let uvw = volume_uvw(p);
-        if all(uvw >= vec3<f32>(0.0)) && all(uvw <= vec3<f32>(1.0)) {
+        // A surface on the volume's bounds (the volume is fitted to the scene's) is inside it:
+        // its position, reconstructed from depth, strays across them by f32 rounding
+        // (reference::EDGE_TOLERANCE_CELLS).
+        let tol = EDGE_TOLERANCE_CELLS / f32(params.grid.resolution);
+        if all(uvw >= vec3<f32>(-tol)) && all(uvw <= vec3<f32>(1.0 + tol)) {
             // reference::cascade::weights and ring_weight.
             var own = 1.0;
             var ring = 0.0;

@@ -447,11 +447,22 @@ pub fn lookup_point(p: DVec3, n: DVec3, cell_size: f64, offset_cells: f64) -> DV
     p + n * (offset_cells * cell_size)
 }
 
+/// How far (cells) a surface may lie outside the volume and still be lit by it, as if on its
+/// bounds. The volume is fitted to the scene's bounds, so a scene's outer walls lie on its
+/// faces; their positions, reconstructed from the depth buffer in f32, stray across the face by
+/// rounding (about 1e-6 of the view distance), and without it one pixel in a few hundred of such
+/// a wall got no light (the held-out roof room's back wall: 42 black dots at 320x180, 3 with
+/// it). A hundredth of a cell is far above that rounding and far below any distance over which
+/// the volume's light changes; the read clamps to the edge cells there as it does inside.
+pub const EDGE_TOLERANCE_CELLS: f64 = 0.01;
+
 /// Where `rule` reads the volume of `resolution` cells for a surface at `p` with normal `n`
-/// ([`lookup_point`]); `None` for a surface outside the volume, which gets no light.
+/// ([`lookup_point`]); `None` for a surface outside the volume (by more than
+/// [`EDGE_TOLERANCE_CELLS`]), which gets no light.
 fn rule_lookup_point(grid: &GridPlacement, resolution: u32, p: DVec3, n: DVec3, rule: LookupRule) -> Option<DVec3> {
     let gc = grid.grid_from_world(p);
-    if gc.min_element() < 0.0 || gc.max_element() > resolution as f64 {
+    let tol = EDGE_TOLERANCE_CELLS;
+    if gc.min_element() < -tol || gc.max_element() > resolution as f64 + tol {
         return None;
     }
     Some(lookup_point(p, n, grid.cell_size as f64, rule.offset_cells))
@@ -572,6 +583,26 @@ mod axis_tests {
             // Light leaving a surface (travelling along its normal) adds nothing to it.
             assert_eq!(axis_irradiance(&beam(n, 1.0), n), DVec3::ZERO);
         }
+    }
+
+    /// A wall on the volume's face is lit whichever side of it rounding puts a pixel, within
+    /// EDGE_TOLERANCE_CELLS; farther out, nothing.
+    #[test]
+    fn a_surface_on_the_volume_s_bounds_is_inside_it() {
+        let grid = GridPlacement { origin: glam::Vec3::ZERO, cell_size: 0.5, resolution: 4 };
+        let mut g = ShGrid::zeros(4);
+        for c in &mut g.cells {
+            *c = [[1.0, 0.0, 0.0, 0.0]; 3];
+        }
+        let rule = LookupRule { offset_cells: 0.5, in_front: true, dampening: false };
+        let at = |x: f64| indirect_radiance_with(&g, &grid, DVec3::new(x, 1.0, 1.0), DVec3::X, DVec3::ONE, rule);
+        let lit = at(0.25).x;
+        assert!(lit > 0.0);
+        for x in [0.0, -0.004, -0.5 * 0.0099] {
+            assert!((at(x).x - lit).abs() < 1e-12, "{x}: {} against {lit}", at(x).x);
+        }
+        assert_eq!(at(-0.5 * 0.011), DVec3::ZERO);
+        assert_eq!(at(2.0 + 0.5 * 0.011), DVec3::ZERO);
     }
 
     #[test]
