@@ -605,6 +605,55 @@ mod axis_tests {
         assert_eq!(at(2.0 + 0.5 * 0.011), DVec3::ZERO);
     }
 
+    /// The figures docs/technique.md 5 gives for normals off the axes, over 200 000 random
+    /// (normal, beam) pairs: the mean absolute error over the mean exact irradiance by axis
+    /// (0.44), for the clamped and unclamped two-band read (0.38, 0.50), and the mean a beam
+    /// from behind gives (0.062 by axis, 0.0007 from two bands); a beam along a normal 45
+    /// degrees from two axes reads 0.707 of itself.
+    #[test]
+    fn the_axis_lookup_off_the_axes_against_two_bands() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+        let mut unit = || loop {
+            let v = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            if v.length_squared() > 1e-6 && v.length_squared() <= 1.0 {
+                return v.normalize();
+            }
+        };
+        let (mut exact, mut axes, mut sh, mut clamped) = (0.0, 0.0, 0.0, 0.0);
+        let (mut behind, mut behind_axes, mut behind_sh) = (0usize, 0.0, 0.0);
+        let count = 200_000;
+        for _ in 0..count {
+            let (n, w) = (unit(), unit());
+            let e = (-w.dot(n)).max(0.0);
+            let cube = std::array::from_fn(|s| {
+                let m = DVec3::AXES[s / 2] * if s % 2 == 0 { 1.0 } else { -1.0 };
+                [(-w.dot(m)).max(0.0); 3]
+            });
+            let a = axis_irradiance(&cube, n).x;
+            let two = 0.25 - 0.5 * w.dot(n);
+            exact += e;
+            axes += (a - e).abs();
+            sh += (two - e).abs();
+            clamped += (two.max(0.0) - e).abs();
+            if e == 0.0 {
+                behind += 1;
+                behind_axes += a;
+                behind_sh += two;
+            }
+        }
+        let (axes, sh, clamped) = (axes / exact, sh / exact, clamped / exact);
+        let (behind_axes, behind_sh) = (behind_axes / behind as f64, behind_sh / behind as f64);
+        println!("error by axis {axes:.3}, two bands {sh:.3} ({clamped:.3} clamped); from behind {behind_axes:.4} and {behind_sh:.4}");
+        assert!((axes - 0.436).abs() < 0.01 && (clamped - 0.377).abs() < 0.01 && (sh - 0.502).abs() < 0.01);
+        assert!((behind_axes - 0.0624).abs() < 0.003 && behind_sh.abs() < 0.003);
+        let n = DVec3::new(1.0, 1.0, 0.0).normalize();
+        let along = std::array::from_fn(|s| {
+            let m = DVec3::AXES[s / 2] * if s % 2 == 0 { 1.0 } else { -1.0 };
+            [(n.dot(m)).max(0.0); 3]
+        });
+        assert!((axis_irradiance(&along, n).x - 0.5f64.sqrt()).abs() < 1e-12);
+    }
+
     #[test]
     fn split_and_join_keep_every_slot() {
         let mut g = AxisGrid::zeros(3);
