@@ -44,6 +44,11 @@ pub(crate) struct BenchLightsArgs {
     /// Also write the results to FILE as JSON.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
+    /// Also write the largest count's light into DIR, both ways, as linear radiance
+    /// (W m^-2 sr^-1): `cached.exr` (the indirect image with the lights cached minus without)
+    /// and `deferred.exr` (the deferred lights' own output), the two images the error compares.
+    #[arg(long, value_name = "DIR")]
+    images: Option<PathBuf>,
 }
 
 /// One light count's results.
@@ -76,6 +81,32 @@ fn speedup(deferred: f64, cached: f64, frame: f64) -> String {
     }
 }
 
+/// `cached.exr` and `deferred.exr` into `dir`, both or neither (each written beside its name
+/// and renamed into place once both are written).
+fn write_pair(
+    dir: &std::path::Path,
+    width: u32,
+    height: u32,
+    cached: &[[f32; 3]],
+    deferred: &[[f32; 3]],
+) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder '{}'", dir.display()))?;
+    let files = [("cached.exr", cached), ("deferred.exr", deferred)];
+    let partial = |name: &str| dir.join(format!(".{name}.partial"));
+    let written = files.iter().try_for_each(|(name, rgb)| crate::output::write_exr(&partial(name), width, height, rgb));
+    if let Err(e) = written {
+        for (name, _) in &files {
+            let _ = std::fs::remove_file(partial(name));
+        }
+        return Err(e);
+    }
+    for (name, _) in &files {
+        std::fs::rename(partial(name), dir.join(name))
+            .with_context(|| format!("cannot write {}", dir.join(name).display()))?;
+    }
+    Ok(())
+}
+
 /// Median over `frames` of the summed time of the spans labelled `label` (0 where none ran).
 fn pass_median(frames: &[FrameTimes], label: &str) -> f64 {
     let mut v: Vec<f64> =
@@ -104,7 +135,8 @@ fn time_frames(
     Ok(out)
 }
 
-/// `count` lights of range `radius` half a range in front of random visible surfaces, each
+/// `count` lights of range `radius` half a range in front of random visible surfaces (the
+/// volume holds each: the caller's choice of surfaces), each
 /// with the intensity that gives 10 W/m^2 (times a random colour) straight below it.
 fn place_lights(surfaces: &[(Vec3, Vec3)], count: usize, radius: f32, seed: u64) -> Vec<CachedLight> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
@@ -140,6 +172,9 @@ pub(crate) fn run(args: &BenchLightsArgs) -> Result<()> {
             bail!("--json {} is a folder; give a file name", path.display());
         }
     }
+    if let Some(dir) = &args.images {
+        crate::output::check_writable(dir)?;
+    }
     args.technique.cascade_counts()?;
     let (mut settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
     // The cache's light is the difference of two frames, with and without the lights: without
@@ -170,7 +205,15 @@ pub(crate) fn run(args: &BenchLightsArgs) -> Result<()> {
             lpv::lights::MAX_RANGE_CELLS
         );
     }
-    let all = place_lights(&surfaces, *args.counts.iter().max().expect("checked"), radius, args.seed);
+    // Lights only where the volume holds them: the renderer draws a light outside every
+    // cascade's box as a deferred light, which would compare the deferred pass with itself.
+    let outer = *r.placements().last().expect("a renderer has at least one cascade");
+    let d = 0.5 * radius;
+    let held: Vec<(Vec3, Vec3)> = surfaces.iter().copied().filter(|&(p, n)| outer.holds(p + n * d)).collect();
+    if held.is_empty() {
+        bail!("no surface the camera sees of '{}' has room in the volume for a light in front of it", args.view.scene);
+    }
+    let all = place_lights(&held, *args.counts.iter().max().expect("checked"), radius, args.seed);
     // Frames without small lights, with them deferred and with them cached, in interleaved
     // blocks (a warm-up frame first in each, dropped: it also clears the deferred lights'
     // output when they go): each way's cost is its frame median over the one without lights.
@@ -179,6 +222,8 @@ pub(crate) fn run(args: &BenchLightsArgs) -> Result<()> {
     const ROUNDS: u32 = 2;
     let per_block = args.frames.div_ceil(ROUNDS);
     let mut rows = Vec::with_capacity(args.counts.len());
+    let largest = *args.counts.iter().max().expect("checked");
+    let mut saved = false;
     for &count in &args.counts {
         let (mut none, mut deferred, mut cached) = (Vec::new(), Vec::new(), Vec::new());
         let (mut want, mut with) = (Vec::new(), Vec::new());
@@ -207,6 +252,10 @@ pub(crate) fn run(args: &BenchLightsArgs) -> Result<()> {
         }
         let got: Vec<[f32; 3]> = with.iter().zip(&base).map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2]]).collect();
         let m = metrics_of(&got, &want, &vec![true; got.len()], "render.lights");
+        if let (Some(dir), false) = (&args.images, saved || count != largest) {
+            write_pair(dir, settings.width, settings.height, &got, &want)?;
+            saved = true;
+        }
         let frame = |f: &[FrameTimes]| median(&mut f.iter().map(|t| t.frame_ms).collect::<Vec<_>>());
         rows.push(Row {
             count,
@@ -221,14 +270,16 @@ pub(crate) fn run(args: &BenchLightsArgs) -> Result<()> {
         eprintln!("bench-lights: {count} lights done");
     }
     println!(
-        "{} lights of range {radius:.4} m ({:.2} cells of {cell:.4} m) on '{}' at {}x{}, {} frames each way, on {}:\n",
+        "{} lights of range {radius:.4} m ({:.2} cells of {cell:.4} m) on '{}' at {}x{}, {} frames each way, on {}, \
+         put before the {:.1} % of visible surface points where the volume holds them:\n",
         args.counts.iter().map(|c| c.to_string()).collect::<Vec<_>>().join("/"),
         radius / cell,
         args.view.scene,
         settings.width,
         settings.height,
         args.frames,
-        ctx.info.name
+        ctx.info.name,
+        100.0 * held.len() as f64 / surfaces.len() as f64
     );
     println!(
         "| lights | frame without ms | deferred: frame ms | cost ms | cached: frame ms | cost ms | speed-up | render.lights span ms | lpv.lights span ms | relative MAE | energy |"
@@ -262,6 +313,7 @@ pub(crate) fn run(args: &BenchLightsArgs) -> Result<()> {
             "seed": args.seed,
             "radius_m": radius,
             "cell_m": cell,
+            "held_surface_fraction": held.len() as f64 / surfaces.len() as f64,
             "settings": settings_json(&settings.lpv),
             "counts": rows.iter().map(|row| serde_json::json!({
                 "lights": row.count,

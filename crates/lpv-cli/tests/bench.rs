@@ -3,6 +3,9 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+mod common;
+use common::read_exr;
+
 fn lpv() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_lpv"));
     c.env("WGPU_BACKEND", "vulkan");
@@ -185,10 +188,13 @@ fn bench_times_each_cascade_count_in_one_run() {
 fn bench_lights_times_both_ways_and_scores_the_cache_against_the_deferred_lights() {
     let dir = temp_dir("lights");
     let json = dir.join("lights.json");
+    let images = dir.join("images");
     let out = lpv()
         .args(["bench-lights", "cornell", "--counts", "5,40", "--radius-cells", "2", "--frames", "2"])
         .args(["--width", "96", "--height", "54", "--json"])
         .arg(&json)
+        .arg("--images")
+        .arg(&images)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -208,6 +214,17 @@ fn bench_lights_times_both_ways_and_scores_the_cache_against_the_deferred_lights
         let e = c["energy"].as_f64().unwrap();
         assert!((0.7..1.4).contains(&e), "cached energy {e} of the deferred lights'");
     }
+    // --images: the largest count's two images, whose luminance sums give its energy.
+    let lum = |name: &str| {
+        let (w, h, px) = read_exr(&images.join(name));
+        assert_eq!((w, h), (96, 54), "{name}");
+        px.iter().map(|p| lpv_render::luminance(*p) as f64).sum::<f64>()
+    };
+    let (cached, deferred) = (lum("cached.exr"), lum("deferred.exr"));
+    let e = counts[1]["energy"].as_f64().unwrap();
+    assert!(deferred > 0.0 && (cached / deferred - e).abs() <= 1e-4 * e, "images {cached} / {deferred} against {e}");
+    let left: Vec<_> = std::fs::read_dir(&images).unwrap().map(|f| f.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 2, "only the two images, no partial files: {left:?}");
     for bad in [&["--radius-cells", "3"][..], &["--radius", "1"], &["--counts", "0"], &["--frames", "0"]] {
         let out =
             lpv().args(["bench-lights", "cornell", "--width", "32", "--height", "18"]).args(bad).output().unwrap();

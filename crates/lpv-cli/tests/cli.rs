@@ -4,6 +4,9 @@ use glam::{Vec3, Vec4};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+use common::read_exr;
+
 fn lpv() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_lpv"));
     c.env("WGPU_BACKEND", "vulkan");
@@ -14,17 +17,6 @@ fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("lpv-cli-test-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
-}
-
-fn read_exr(path: &Path) -> (usize, usize, Vec<[f32; 3]>) {
-    let img = exr::prelude::read_first_rgba_layer_from_file(
-        path,
-        |res, _| (res.width(), vec![[0.0f32; 3]; res.width() * res.height()]),
-        |(w, px), pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * *w + pos.x()] = [r, g, b],
-    )
-    .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    let size = img.layer_data.size;
-    (size.width(), size.height(), img.layer_data.channel_data.pixels.1)
 }
 
 /// Where each pixel's camera ray meets the inside of the ceiling (y = 1), if it sees it.

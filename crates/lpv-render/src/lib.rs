@@ -458,7 +458,7 @@ pub struct Renderer {
     /// What [`Renderer::warnings`] gives.
     warnings: Vec<String>,
     /// (finest cell size, rule) of the last split; `None`: split again.
-    small_split: Option<(f32, f32)>,
+    small_split: Option<SmallSplitKey>,
     light_cache_cells: f32,
     deferred_lights: small_lights::DeferredLights,
     ssao: screen::ScreenPass,
@@ -836,8 +836,10 @@ impl Renderer {
 
     /// Many small lights (lamps, particles, sparks), replacing the last list: each point light
     /// is cached in the volume (`lpv.lights`, N.5.6.1) while its range is at most
-    /// [`Renderer::light_cache_cells`] cells of the finest cascade, and drawn as a deferred light
-    /// (`render.lights`) otherwise; spot lights and lights without a range always are. Neither
+    /// [`Renderer::light_cache_cells`] cells of the finest cascade and the volume (the outermost
+    /// cascade's box) holds it, and drawn as a deferred light (`render.lights`) otherwise: a
+    /// light outside every volume has no cell to hold its light (the split follows a volume that
+    /// moves); spot lights and lights without a range always are deferred. Neither
     /// way casts a shadow or bounces. The list starts with the scene's own point lights that the
     /// rule caches when the renderer is made and its spot and point lights past the RSM budget
     /// ([`Renderer::MAX_PUNCTUAL_RSMS`]); a new list replaces them too.
@@ -890,22 +892,25 @@ impl Renderer {
         (self.lpv.levels()[0].cached_light_count(), self.deferred_lights.count())
     }
 
-    /// Split the small lights by the rule at the finest cascade's current cell size.
+    /// Split the small lights by the rule at the finest cascade's current cell size, and by
+    /// the outermost cascade's box: a light outside every volume has no cell to be cached in.
     fn split_small_lights(&mut self, ctx: &GpuContext) -> Result<(), RenderError> {
         let h = self.placements[0].cell_size;
-        if self.small_split == Some((h, self.light_cache_cells)) {
+        let outer = *self.placements.last().expect("a renderer has at least one cascade");
+        let key =
+            SmallSplitKey { cell: h, cells: self.light_cache_cells, outer: (outer.origin.to_array(), outer.cell_size) };
+        if self.small_split == Some(key) {
             return Ok(());
         }
         let limit = self.light_cache_cells * h;
-        let (cached, deferred): (Vec<CachedLight>, Vec<CachedLight>) = self
-            .small_lights
-            .iter()
-            .partition(|l| self.light_cache_cells > 0.0 && l.range <= limit && l.is_cacheable());
+        let (cached, deferred): (Vec<CachedLight>, Vec<CachedLight>) = self.small_lights.iter().partition(|l| {
+            self.light_cache_cells > 0.0 && l.range <= limit && l.is_cacheable() && outer.holds(Vec3::from(l.position))
+        });
         self.lpv.set_cached_lights(&ctx.device, &ctx.queue, &cached)?;
         let g = &self.gbuffer;
         let views = small_lights::GBufferViews { depth: &g.depth.1, normal: &g.normal.1, albedo: &g.color.1 };
         self.deferred_lights.set(&ctx.device, &ctx.queue, &views, &deferred);
-        self.small_split = Some((h, self.light_cache_cells));
+        self.small_split = Some(key);
         Ok(())
     }
 
@@ -1710,6 +1715,15 @@ impl Renderer {
 }
 
 /// Rec. 709 luminance.
+/// What the small lights were last split by ([`Renderer::split_small_lights`]): the finest
+/// cell, the cache's rule in cells and the outermost cascade's origin and cell.
+#[derive(Clone, Copy, PartialEq)]
+struct SmallSplitKey {
+    cell: f32,
+    cells: f32,
+    outer: ([f32; 3], f32),
+}
+
 pub fn luminance(c: [f32; 3]) -> f32 {
     0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 }

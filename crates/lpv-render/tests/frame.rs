@@ -971,17 +971,24 @@ fn small_lights_cached_in_the_volume_match_the_reference_lookup() {
         r.render(&ctx, None).unwrap();
         r.placement().cell_size
     };
+    // The third, a cell below the volume, has no cell to be cached in: it is drawn deferred
+    // (and lights nothing the camera sees: the floor faces away from it, three cells up).
+    let below = r.placement().origin.y - h;
     let lights = [
         lpv::CachedLight::new(Vec3::new(0.05, 0.1, -0.02), Vec3::new(2.0, 1.0, 0.5), 1.5 * h),
         lpv::CachedLight::new(Vec3::new(-0.2, 0.06, 0.15), Vec3::new(0.3, 1.0, 0.8), 0.7 * h),
+        lpv::CachedLight::new(Vec3::new(0.0, below, 0.0), Vec3::new(1.0, 1.0, 1.0), 1.5 * h),
     ];
     r.set_small_lights(&lights).unwrap();
     r.set_light_cache_cells(2.0).unwrap();
     r.render(&ctx, None).unwrap();
-    assert_eq!(r.small_light_split(), (2, 0));
+    assert_eq!(r.small_light_split(), (2, 1));
     let img = r.read_images(&ctx).unwrap();
     let grid = r.placement();
-    let cpu_lights = lights
+    assert!(
+        !grid.holds(Vec3::from(lights[2].position)) && lights[..2].iter().all(|l| grid.holds(Vec3::from(l.position)))
+    );
+    let cpu_lights = lights[..2]
         .iter()
         .map(|l| PointLight {
             position: Vec3::from(l.position).as_dvec3(),
@@ -992,9 +999,9 @@ fn small_lights_cached_in_the_volume_match_the_reference_lookup() {
     let cpu = reference::lights::inject(&cpu_lights, &grid, None);
     // The default lookup reads the irradiance by axis, which the lights add to as well.
     assert_eq!(settings.lpv.lookup_basis, lpv::LookupBasis::Axes);
-    let axes = reference::lights::inject_axes(&cpu_lights, &grid, None);
-    // The centre pixel sees the floor's origin, facing up.
     let s = &settings.lpv;
+    let axes = reference::lights::inject_axes(&cpu_lights, &grid, None, s.lookup_offset_cells as f64);
+    // The centre pixel sees the floor's origin, facing up.
     let (p, n, albedo) = (DVec3::ZERO, DVec3::Y, DVec3::splat(0.5));
     let want = reference::indirect_radiance_by_axis(&cpu, &axes, &grid, p, n, albedo, s.lookup_rule());
     let got = img.indirect[32 * 65 + 32];

@@ -67,6 +67,12 @@ impl GridPlacement {
         IVec3::new(g.x as i32, g.y as i32, g.z as i32)
     }
 
+    /// Whether the box of its cells holds the point `p` (the lowest faces in, the highest out).
+    pub fn holds(&self, p: Vec3) -> bool {
+        let g = (p - self.origin) / self.cell_size;
+        g.min_element() >= 0.0 && g.max_element() < self.resolution as f32
+    }
+
     pub fn contains_cell(&self, c: IVec3) -> bool {
         let n = self.resolution as i32;
         c.cmpge(IVec3::ZERO).all() && c.cmplt(IVec3::splat(n)).all()

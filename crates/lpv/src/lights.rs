@@ -113,7 +113,9 @@ pub(crate) struct LightsUniforms {
     pub has_hole: u32,
     pub count: u32,
     pub columns: u32,
-    pub _pad0: u32,
+    /// [`crate::Settings::lookup_offset_cells`]: slot `m`'s samples are stored this many cells
+    /// along `m` (`reference::lights::rule_axes_shape`).
+    pub axes_shift: f32,
     pub shells: [[f32; 4]; 2],
     /// The direction sets of [`reference::PAIR_SETS`], one after another.
     pub directions: [[f32; 4]; DIRECTION_SLOTS],
@@ -210,14 +212,23 @@ impl LightPass {
         ));
     }
 
-    /// This frame's placement, hole and light count (the header before the constant tables).
-    pub fn prepare(&self, queue: &wgpu::Queue, grid: GridUniform, hole: Option<&crate::GridPlacement>, count: u32) {
+    /// This frame's placement, hole, light count and the cells the irradiance by axis is
+    /// stored along each slot's normal (the header before the constant tables).
+    pub fn prepare(
+        &self,
+        queue: &wgpu::Queue,
+        grid: GridUniform,
+        hole: Option<&crate::GridPlacement>,
+        count: u32,
+        axes_shift_cells: f32,
+    ) {
         let u = LightsUniforms {
             grid,
             hole: hole.map_or(grid, GridUniform::new),
             has_hole: hole.is_some() as u32,
             count,
             columns: columns(count),
+            axes_shift: axes_shift_cells,
             ..bytemuck::Zeroable::zeroed()
         };
         let header = std::mem::offset_of!(LightsUniforms, shells);
@@ -261,7 +272,7 @@ mod tests {
                 ("has_hole", std::mem::offset_of!(LightsUniforms, has_hole)),
                 ("count", std::mem::offset_of!(LightsUniforms, count)),
                 ("columns", std::mem::offset_of!(LightsUniforms, columns)),
-                ("_pad0", std::mem::offset_of!(LightsUniforms, _pad0)),
+                ("axes_shift", std::mem::offset_of!(LightsUniforms, axes_shift)),
                 ("shells", std::mem::offset_of!(LightsUniforms, shells)),
                 ("directions", std::mem::offset_of!(LightsUniforms, directions)),
             ],

@@ -20,7 +20,10 @@ struct LightsParams {
     count: u32,
     // Workgroups along x of the dispatch; the rest go along y.
     columns: u32,
-    _pad0: u32,
+    // Cells along its normal m that slot m's share of a sample is stored from the sample
+    // (Settings::lookup_offset_cells: where lpv.apply reads a surface of normal m;
+    // reference::lights::rule_axes_shape).
+    axes_shift: f32,
     // Distances of the 8 shells as fractions of the range.
     shells: array<vec4<f32>, 2>,
     // The direction sets of 16, 32, 64 and 128 directions one after another, whose antipodes
@@ -59,33 +62,55 @@ const WINDOW_MEAN: f32 = 0.8;
 var<workgroup> shape: array<atomic<i32>, 864>;
 // The irradiance-by-axis shape (reference::lights::rule_axes_shape): per footprint cell the six
 // slots +x, -x, +y, -y, +z, -z of sum max(0, -w.m) / samples, fixed point (at most 1 a slot).
+// Slot m's footprint is the light's ball moved by axes_shift cells along m: a cube of the same
+// side with its own lowest cell (axes_base).
 var<workgroup> axes_shape: array<atomic<i32>, 1296>;
 
 // The transports' sum: the SH volume's three channels, then the irradiance by axis (sweep.wgsl,
 // CUBE_SLOTS slabs of rgb(a) f32 per cell).
 override AXES: bool = false;
 
+fn in_footprint(c: vec3<i32>, side: u32) -> bool {
+    return all(c >= vec3<i32>(0)) && all(c < vec3<i32>(i32(side)));
+}
+
+fn footprint_index(c: vec3<i32>, side: u32) -> u32 {
+    return u32(c.x) + side * (u32(c.y) + side * u32(c.z));
+}
+
 // `count` of the light's `samples` samples, of direction w, in cell `c` of a footprint of
 // `side`^3 cells.
 fn add_run(c: vec3<i32>, count: u32, w: vec3<f32>, side: u32, samples: f32) {
-    if count == 0u || any(c < vec3<i32>(0)) || any(c >= vec3<i32>(i32(side))) {
+    if count == 0u || !in_footprint(c, side) {
         return;
     }
-    let i = (u32(c.x) + side * (u32(c.y) + side * u32(c.z))) * 4u;
+    let i = footprint_index(c, side) * 4u;
     let q = round(sh_basis(w) * (f32(count) * UNIT / samples));
     atomicAdd(&shape[i], i32(q.x));
     atomicAdd(&shape[i + 1u], i32(q.y));
     atomicAdd(&shape[i + 2u], i32(q.z));
     atomicAdd(&shape[i + 3u], i32(q.w));
-    if AXES {
-        // Light travelling along w reaches the normal -sign(w_i) e_i of each axis.
-        let a = (u32(c.x) + side * (u32(c.y) + side * u32(c.z))) * 6u;
-        let m = round(abs(w) * (f32(count) * UNIT / samples));
-        let s = vec3<u32>(w > vec3<f32>(0.0));
-        atomicAdd(&axes_shape[a + s.x], i32(m.x));
-        atomicAdd(&axes_shape[a + 2u + s.y], i32(m.y));
-        atomicAdd(&axes_shape[a + 4u + s.z], i32(m.z));
+}
+
+// `count` samples' share `share` (|w_i|) of slot `slot`, in cell `c` of that slot's footprint.
+fn add_axes_run(slot: u32, c: vec3<i32>, count: u32, share: f32, side: u32, samples: f32) {
+    if count == 0u || !in_footprint(c, side) {
+        return;
     }
+    atomicAdd(&axes_shape[footprint_index(c, side) * 6u + slot], i32(round(share * (f32(count) * UNIT / samples))));
+}
+
+// The normal of slot `slot` (+x, -x, +y, -y, +z, -z).
+fn slot_normal(slot: u32) -> vec3<f32> {
+    var m = vec3<f32>(0.0);
+    m[slot / 2u] = select(1.0, -1.0, (slot & 1u) == 1u);
+    return m;
+}
+
+// The lowest cell of slot `slot`'s footprint.
+fn axes_base(light: CachedLight, slot: u32) -> vec3<i32> {
+    let g = params.grid;
+    return grid_cell_of(g, light.position + params.axes_shift * g.cell_size * slot_normal(slot) - vec3<f32>(light.range));
 }
 
 @compute @workgroup_size(64, 1, 1)
@@ -130,6 +155,17 @@ fn inject_lights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation
         let w = select(pair, -pair, ray >= pairs);
         var run = vec3<i32>(-1);
         var count = 0u;
+        // The three slots light along w reaches (normal -sign(w_i) e_i), each its own run of
+        // cells along the ray in its own footprint.
+        let slots = vec3<u32>(0u, 2u, 4u) + vec3<u32>(w > vec3<f32>(0.0));
+        var axes_runs = array<vec3<i32>, 3>(vec3<i32>(-1), vec3<i32>(-1), vec3<i32>(-1));
+        var axes_counts = vec3<u32>(0u);
+        var bases = array<vec3<i32>, 3>(vec3<i32>(0), vec3<i32>(0), vec3<i32>(0));
+        if AXES {
+            for (var i = 0u; i < 3u; i++) {
+                bases[i] = axes_base(light, slots[i]);
+            }
+        }
         for (var s = 0u; s < SHELLS; s++) {
             let x = light.position + w * (light.range * params.shells[s / 4u][s % 4u]);
             let c = grid_cell_of(g, x) - base;
@@ -139,8 +175,24 @@ fn inject_lights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation
                 count = 0u;
             }
             count += 1u;
+            if AXES {
+                for (var i = 0u; i < 3u; i++) {
+                    let a = grid_cell_of(g, x + params.axes_shift * g.cell_size * slot_normal(slots[i])) - bases[i];
+                    if any(a != axes_runs[i]) {
+                        add_axes_run(slots[i], axes_runs[i], axes_counts[i], abs(w[i]), side, samples);
+                        axes_runs[i] = a;
+                        axes_counts[i] = 0u;
+                    }
+                    axes_counts[i] += 1u;
+                }
+            }
         }
         add_run(run, count, w, side, samples);
+        if AXES {
+            for (var i = 0u; i < 3u; i++) {
+                add_axes_run(slots[i], axes_runs[i], axes_counts[i], abs(w[i]), side, samples);
+            }
+        }
     }
     workgroupBarrier();
     if params.has_hole != 0u && grid_contains(params.hole, grid_cell_of(params.hole, light.position)) {
@@ -155,22 +207,9 @@ fn inject_lights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation
             f32(atomicLoad(&shape[4u * i + 2u])),
             f32(atomicLoad(&shape[4u * i + 3u])),
         );
-        let cell = base + vec3<i32>(vec3<u32>(i % side, (i / side) % side, i / (side * side)));
+        let cell = base + footprint_cell(i, side);
         if !grid_contains(g, cell) {
             continue;
-        }
-        if AXES {
-            let cube = (3u * g.cell_count + grid_index(g, cell)) * 4u;
-            for (var slot = 0u; slot < 6u; slot++) {
-                let m = f32(atomicLoad(&axes_shape[i * 6u + slot]));
-                if m == 0.0 {
-                    continue;
-                }
-                let at = cube + slot * g.cell_count * 4u;
-                atomic_add_f32(at, m * scale.x);
-                atomic_add_f32(at + 1u, m * scale.y);
-                atomic_add_f32(at + 2u, m * scale.z);
-            }
         }
         if all(q == vec4<f32>(0.0)) {
             continue;
@@ -185,6 +224,28 @@ fn inject_lights(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation
             atomic_add_f32(oc + 3u, v.w);
         }
     }
+    if AXES {
+        for (var j = t; j < used * 6u; j += THREADS) {
+            let m = f32(atomicLoad(&axes_shape[j]));
+            if m == 0.0 {
+                continue;
+            }
+            let slot = j % 6u;
+            let cell = axes_base(light, slot) + footprint_cell(j / 6u, side);
+            if !grid_contains(g, cell) {
+                continue;
+            }
+            let at = (3u * g.cell_count + grid_index(g, cell) + slot * g.cell_count) * 4u;
+            atomic_add_f32(at, m * scale.x);
+            atomic_add_f32(at + 1u, m * scale.y);
+            atomic_add_f32(at + 2u, m * scale.z);
+        }
+    }
+}
+
+// Cell `i` of a footprint of `side`^3 cells, from its lowest.
+fn footprint_cell(i: u32, side: u32) -> vec3<i32> {
+    return vec3<i32>(vec3<u32>(i % side, (i / side) % side, i / (side * side)));
 }
 
 fn load_sh(i: u32) -> vec4<f32> {

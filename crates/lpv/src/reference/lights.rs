@@ -156,32 +156,48 @@ pub fn inject(lights: &[PointLight], grid: &GridPlacement, hole: Option<&GridPla
     out
 }
 
-/// The rule's irradiance-by-axis shape per cell (`sum c(w)` over the samples that fall in it,
-/// `c(w)_m = max(0, -w.m)` for the six axis normals `m` in [`AxisGrid`]'s order: a sample is
-/// light travelling along `w`), keyed by cell: [`rule_shape`]'s twin for
-/// [`crate::LookupBasis::Axes`].
-pub fn rule_axes_shape(light: &PointLight, grid: &GridPlacement) -> Vec<(IVec3, [f64; 6])> {
+/// The rule's irradiance-by-axis shape per cell (`sum c(w)_m` over the samples, `c(w)_m =
+/// max(0, -w.m)` for the six axis normals `m` in [`AxisGrid`]'s order: a sample is light
+/// travelling along `w`), keyed by cell: [`rule_shape`]'s twin for
+/// [`crate::LookupBasis::Axes`]. Slot `m`'s share of a sample at `x` lands in the cell that holds
+/// `x + shift_cells h m`: a surface of normal `m` at `x` is read `shift_cells` cells in front of
+/// itself ([`lookup_point`](super::lookup_point), `Settings::lookup_offset_cells`), so the light
+/// it receives is stored where its read looks (docs/technique.md 1c, "Where the light is read").
+pub fn rule_axes_shape(light: &PointLight, grid: &GridPlacement, shift_cells: f64) -> Vec<(IVec3, [f64; 6])> {
     let mut cells: Vec<(IVec3, [f64; 6])> = Vec::new();
+    let shift = shift_cells * grid.cell_size as f64;
     for (w, t) in rule_samples(direction_pairs_for(light.range, grid.cell_size as f64)) {
-        let c = grid.cell_of(light.position + w * (t * light.range));
-        let y: [f64; 6] = std::array::from_fn(|s| {
-            let v = w[s / 2];
-            if s % 2 == 0 {
-                (-v).max(0.0)
-            } else {
-                v.max(0.0)
+        let x = light.position + w * (t * light.range);
+        for slot in 0..6usize {
+            let (axis, sign) = (slot / 2, if slot.is_multiple_of(2) { 1.0 } else { -1.0 });
+            let share = (-sign * w[axis]).max(0.0);
+            if share == 0.0 {
+                continue;
             }
-        });
-        match cells.iter_mut().find(|(k, _)| *k == c) {
-            Some((_, acc)) => acc.iter_mut().zip(y).for_each(|(a, v)| *a += v),
-            None => cells.push((c, y)),
+            let mut m = DVec3::ZERO;
+            m[axis] = sign;
+            let c = grid.cell_of(x + m * shift);
+            match cells.iter_mut().find(|(k, _)| *k == c) {
+                Some((_, acc)) => acc[slot] += share,
+                None => {
+                    let mut acc = [0.0; 6];
+                    acc[slot] = share;
+                    cells.push((c, acc));
+                }
+            }
         }
     }
     cells
 }
 
-/// [`inject`]'s irradiance by axis: the same samples and weights through [`rule_axes_shape`].
-pub fn inject_axes(lights: &[PointLight], grid: &GridPlacement, hole: Option<&GridPlacement>) -> AxisGrid {
+/// [`inject`]'s irradiance by axis: the same samples and weights through [`rule_axes_shape`]
+/// (slots stored `shift_cells` cells along their normal).
+pub fn inject_axes(
+    lights: &[PointLight],
+    grid: &GridPlacement,
+    hole: Option<&GridPlacement>,
+    shift_cells: f64,
+) -> AxisGrid {
     let mut out = AxisGrid::zeros(grid.resolution);
     let n = grid.resolution as i32;
     for light in lights {
@@ -189,7 +205,7 @@ pub fn inject_axes(lights: &[PointLight], grid: &GridPlacement, hole: Option<&Gr
             continue;
         }
         let weight = sample_weight(light, grid.cell_size as f64);
-        for (c, shape) in rule_axes_shape(light, grid) {
+        for (c, shape) in rule_axes_shape(light, grid, shift_cells) {
             if c.cmplt(IVec3::ZERO).any() || c.cmpge(IVec3::splat(n)).any() {
                 continue;
             }
@@ -267,6 +283,96 @@ mod tests {
 
     fn grid() -> GridPlacement {
         GridPlacement { origin: Vec3::ZERO, cell_size: 0.5, resolution: 8 }
+    }
+
+    /// Slot `slot`'s normal as a cell step.
+    fn slot_step(slot: usize) -> IVec3 {
+        let mut m = IVec3::ZERO;
+        m[slot / 2] = if slot.is_multiple_of(2) { 1 } else { -1 };
+        m
+    }
+
+    #[test]
+    fn the_axes_shift_moves_each_slot_along_its_normal_and_keeps_its_total() {
+        let grid = grid();
+        let light = PointLight { position: DVec3::new(1.93, 2.21, 2.07), intensity: DVec3::ONE, range: 0.8 };
+        let plain = rule_axes_shape(&light, &grid, 0.0);
+        let whole = rule_axes_shape(&light, &grid, 1.0);
+        let part = rule_axes_shape(&light, &grid, 0.37);
+        let at = |shape: &[(IVec3, [f64; 6])], c: IVec3, slot: usize| {
+            shape.iter().find(|(k, _)| *k == c).map_or(0.0, |(_, v)| v[slot])
+        };
+        let mut checked = 0;
+        for slot in 0..6 {
+            let total = |shape: &[(IVec3, [f64; 6])]| shape.iter().map(|(_, v)| v[slot]).sum::<f64>();
+            // Every slot gets the samples travelling against its normal: a quarter of the
+            // clamped cosine's integral over the sphere, pi / (4 pi), of all the samples.
+            let samples = (SHELLS * 2 * direction_pairs_for(light.range, grid.cell_size as f64)) as f64;
+            assert!((total(&plain) / samples - 0.25).abs() < 0.01, "slot {slot}: {}", total(&plain) / samples);
+            for shifted in [&whole, &part] {
+                assert!((total(shifted) - total(&plain)).abs() < 1e-9 * total(&plain), "slot {slot}");
+            }
+            for (c, v) in &plain {
+                assert_eq!(at(&whole, *c + slot_step(slot), slot), v[slot], "slot {slot} cell {c}");
+                checked += (v[slot] > 0.0) as usize;
+            }
+        }
+        assert!(checked > 20, "the light reached {checked} slots of cells");
+        // A shift of part of a cell moves some samples only: the shape changes.
+        assert!(plain.iter().any(|(c, v)| (0..6).any(|s| at(&part, *c, s) != v[s])));
+    }
+
+    /// The flux a light of range `range_cells` cells, half its range above an open floor
+    /// (normal +y), gives the floor through the volume read by `rule`, over the exact flux: the
+    /// mean over `placements` places of the light in its cell (the read's sums over the floor
+    /// and the exact one on the same points).
+    fn floor_flux_ratio(range_cells: f64, rule: super::super::LookupRule, shift_cells: f64, placements: u32) -> f64 {
+        let mut sum = 0.0;
+        for k in 0..placements {
+            // A Kronecker sequence of the light's place in its cell.
+            let f = |a: f64| (0.5 + a * (k as f64 + 1.0)).fract();
+            let grid = GridPlacement {
+                origin: Vec3::new(-4.0 - f(0.7548776) as f32, -4.0 - f(0.5698403) as f32, -4.0 - f(0.4142135) as f32),
+                cell_size: 1.0,
+                resolution: 8,
+            };
+            let light = PointLight {
+                position: DVec3::new(0.0, 0.5 * range_cells, 0.0),
+                intensity: DVec3::ONE,
+                range: range_cells,
+            };
+            let axes = inject_axes(&[light], &grid, None, shift_cells);
+            let sh = inject(&[light], &grid, None);
+            let (span, steps) = (range_cells + 1.5, 48);
+            let (mut got, mut want) = (0.0, 0.0);
+            for i in 0..steps {
+                for j in 0..steps {
+                    let at = |i: usize| span * (2.0 * (i as f64 + 0.5) / steps as f64 - 1.0);
+                    let p = DVec3::new(at(i), 0.0, at(j));
+                    got += super::super::indirect_radiance_by_axis(&sh, &axes, &grid, p, DVec3::Y, DVec3::ONE, rule).x;
+                    want += irradiance(&light, p, DVec3::Y).x / PI;
+                }
+            }
+            sum += got / want;
+        }
+        sum / placements as f64
+    }
+
+    /// docs/technique.md 1c, "Where the light is read": lpv.apply reads a surface half a cell in
+    /// front of itself (and only the cells in front of it), so a floor below a small light read
+    /// cells half a cell nearer the light than the ones its light was stored in: two-cell lights
+    /// gave it 1.45 times its light, one-cell lights 0.71 (mean over 12 places of the light in
+    /// its cell). Stored where the read looks, both come nearer (1.17 and 0.84); the spread over
+    /// places stays (docs/results.md).
+    #[test]
+    fn storing_the_light_where_the_lookup_reads_it_brings_a_floor_its_flux() {
+        let rule = super::super::LookupRule { offset_cells: 0.5, in_front: true, dampening: false };
+        let ratio = |range, shift| floor_flux_ratio(range, rule, shift, 12);
+        let (two_before, two_after) = (ratio(2.0, 0.0), ratio(2.0, 0.5));
+        let (one_before, one_after) = (ratio(1.0, 0.0), ratio(1.0, 0.5));
+        eprintln!("two cells {two_before:.3} -> {two_after:.3}, one cell {one_before:.3} -> {one_after:.3}");
+        assert!(two_before > 1.3 && (0.95..1.2).contains(&two_after), "two cells {two_before} -> {two_after}");
+        assert!(one_before < 0.75 && (0.75..1.05).contains(&one_after), "one cell {one_before} -> {one_after}");
     }
 
     #[test]
