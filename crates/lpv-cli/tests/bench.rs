@@ -210,7 +210,7 @@ fn bench_lights_times_both_ways_and_scores_the_cache_against_the_deferred_lights
             let x = c[k].as_f64().unwrap_or(f64::NAN);
             assert!(x.is_finite() && x > 0.0, "{k} = {x} in {c}");
         }
-        // Two-cell lights keep most of their light in the volume (docs/results.md: 0.95 here).
+        // Two-cell lights keep most of their light in the volume (docs/results.md: 0.95 in cornell).
         let e = c["energy"].as_f64().unwrap();
         assert!((0.7..1.4).contains(&e), "cached energy {e} of the deferred lights'");
     }

@@ -1000,10 +1000,12 @@ fn small_lights_cached_in_the_volume_match_the_reference_lookup() {
     // The default lookup reads the irradiance by axis, which the lights add to as well.
     assert_eq!(settings.lpv.lookup_basis, lpv::LookupBasis::Axes);
     let s = &settings.lpv;
-    let axes = reference::lights::inject_axes(&cpu_lights, &grid, None, s.lookup_offset_cells as f64);
+    let rule = s.lookup_rule();
+    let shift = reference::lights::read_centroid_cells(rule.offset_cells, rule.in_front);
+    let axes = reference::lights::inject_axes(&cpu_lights, &grid, None, shift);
     // The centre pixel sees the floor's origin, facing up.
     let (p, n, albedo) = (DVec3::ZERO, DVec3::Y, DVec3::splat(0.5));
-    let want = reference::indirect_radiance_by_axis(&cpu, &axes, &grid, p, n, albedo, s.lookup_rule());
+    let want = reference::indirect_radiance_by_axis(&cpu, &axes, &grid, p, n, albedo, rule);
     let got = img.indirect[32 * 65 + 32];
     assert!(want.max_element() > 0.0);
     for c in 0..3 {

@@ -189,8 +189,8 @@ pub struct Settings {
     /// reaches), the others are lit as deferred lights. 0 to [`lights::MAX_RANGE_CELLS`].
     /// Higher: more lights cost nothing per pixel, and their light is blurred over more cells
     /// of the two-band volume. Default 2, the most the cache holds (measured, docs/results.md
-    /// "Many lights": two-cell lights keep their light within 10 % to 20 %, lights of a cell or
-    /// less keep 0.5 to 1.1 of it by where they lie in their cells, so caching only smaller ones
+    /// "Many lights": two-cell lights keep their light on the mean over where they lie in their
+    /// cells, lights of a cell or less 0.45 to 1.14 of it by place, so caching only smaller ones
     /// gains nothing).
     pub light_cache_cells: f32,
 }
@@ -1228,9 +1228,10 @@ impl Lpv {
             if l.max_range > max_cells * p.cell_size * (1.0 + 1e-6) {
                 return Err(LpvError::CachedLightRange { range: l.max_range, cell: p.cell_size, max_cells });
             }
-            // The irradiance by axis is read lookup_offset_cells in front of a surface: the
-            // lights store it there (docs/technique.md 1c).
-            let shift = self.settings.lookup_offset_cells;
+            // The irradiance by axis is read about this far in front of a surface: the lights
+            // store it there (docs/technique.md 1c).
+            let rule = self.settings.lookup_rule();
+            let shift = reference::lights::read_centroid_cells(rule.offset_cells, rule.in_front) as f32;
             l.main.prepare(queue, grid, None, l.count, shift);
             if let Some(r) = &l.ring {
                 r.prepare(queue, grid, hole, l.count, shift);

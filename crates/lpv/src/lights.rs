@@ -113,8 +113,8 @@ pub(crate) struct LightsUniforms {
     pub has_hole: u32,
     pub count: u32,
     pub columns: u32,
-    /// [`crate::Settings::lookup_offset_cells`]: slot `m`'s samples are stored this many cells
-    /// along `m` (`reference::lights::rule_axes_shape`).
+    /// `reference::lights::read_centroid_cells` of the lookup: slot `m`'s samples are stored
+    /// this many cells along `m` (`reference::lights::rule_axes_shape`).
     pub axes_shift: f32,
     pub shells: [[f32; 4]; 2],
     /// The direction sets of [`reference::PAIR_SETS`], one after another.

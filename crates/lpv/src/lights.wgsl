@@ -20,9 +20,9 @@ struct LightsParams {
     count: u32,
     // Workgroups along x of the dispatch; the rest go along y.
     columns: u32,
-    // Cells along its normal m that slot m's share of a sample is stored from the sample
-    // (Settings::lookup_offset_cells: where lpv.apply reads a surface of normal m;
-    // reference::lights::rule_axes_shape).
+    // Cells along its normal m that slot m's share of a sample is stored from the sample: how
+    // far in front of a surface of normal m lpv.apply's read weights lie on average
+    // (reference::lights::read_centroid_cells, rule_axes_shape).
     axes_shift: f32,
     // Distances of the 8 shells as fractions of the range.
     shells: array<vec4<f32>, 2>,

@@ -116,13 +116,15 @@ fn cached_lights_match_cpu_by_axis() {
     let mut rng = Rand::seed_from_u64(32);
     let n = 8;
     let grid = GridPlacement { origin: Vec3::new(-1.0, 0.5, -0.25), cell_size: 0.25, resolution: n };
-    // The lookup read 0.7 of a cell in front of a surface: the slots are stored that far along
-    // their normals (reference::lights::rule_axes_shape), into footprints of their own.
+    // The lookup reads 0.7 of a cell in front of a surface, the cells in front of it only: the
+    // slots are stored its centroid, 0.745 of a cell, along their normals
+    // (reference::lights::rule_axes_shape), into footprints of their own.
     let s = Settings {
         transport: lpv::Transport::Sweep,
         sweep_bins: 2,
         temporal_window: 0,
         lookup_offset_cells: 0.7,
+        lookup_in_front: true,
         ..settings(n, 1)
     };
     let mut lpv = Lpv::new(&ctx.device, &s, 4, 4, 4).unwrap();
@@ -144,7 +146,9 @@ fn cached_lights_match_cpu_by_axis() {
     let cells = (n as usize).pow(3);
     let tol = sample_tolerance(&lights, grid.cell_size);
     compare(&sum[..12 * cells], &reference::inject(&lights, &grid, None), tol, "SH with the sweep");
-    let want = reference::inject_axes(&lights, &grid, None, 0.7);
+    let shift = reference::read_centroid_cells(0.7, true);
+    assert!((shift - 0.745).abs() < 1e-12);
+    let want = reference::inject_axes(&lights, &grid, None, shift);
     let max = want.cells.iter().flat_map(|c| c.iter().flatten()).fold(0.0f64, |a, v| a.max(v.abs()));
     assert!(max > 0.0, "the lights added nothing by axis: the test checks nothing");
     // A sample's share of a slot is at most its whole weight, as band 1's is SH_C1 of it.

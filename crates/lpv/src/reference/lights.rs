@@ -156,13 +156,30 @@ pub fn inject(lights: &[PointLight], grid: &GridPlacement, hole: Option<&GridPla
     out
 }
 
+/// How far along a surface's axis normal, in cells, the lookup's trilinear weights lie from the
+/// surface on average over the surface's place in the cells (the centroid of the read's kernel,
+/// with `offset_cells` and `in_front` of [`super::LookupRule`]): storing a field that far along
+/// the normal makes the read of a field that varies linearly across the cells exact on the
+/// average over places. Without the lookup in front the read's weights are a trilinear hat about
+/// the lookup point: `o`. In front, for `o < 1`: with `f` the lookup point's place above the
+/// lower cell centre (uniform), both cells are kept while `f < o` (centroid `o`), only the upper
+/// one at `o + 1 - f` otherwise; averaged, `o^2 + int_o^1 (o + 1 - f) df = 1/2 + o^2 / 2`
+/// (0.625 for the default `o = 1/2`). From `o = 1` on, no cell behind the surface has weight.
+pub fn read_centroid_cells(offset_cells: f64, in_front: bool) -> f64 {
+    if in_front && offset_cells < 1.0 {
+        0.5 + 0.5 * offset_cells * offset_cells
+    } else {
+        offset_cells
+    }
+}
+
 /// The rule's irradiance-by-axis shape per cell (`sum c(w)_m` over the samples, `c(w)_m =
 /// max(0, -w.m)` for the six axis normals `m` in [`AxisGrid`]'s order: a sample is light
 /// travelling along `w`), keyed by cell: [`rule_shape`]'s twin for
 /// [`crate::LookupBasis::Axes`]. Slot `m`'s share of a sample at `x` lands in the cell that holds
-/// `x + shift_cells h m`: a surface of normal `m` at `x` is read `shift_cells` cells in front of
-/// itself ([`lookup_point`](super::lookup_point), `Settings::lookup_offset_cells`), so the light
-/// it receives is stored where its read looks (docs/technique.md 1c, "Where the light is read").
+/// `x + shift_cells h m`: a surface of normal `m` at `x` reads cells [`read_centroid_cells`] in
+/// front of itself on average, so the light it receives is stored where its read looks
+/// (docs/technique.md 1c, "Where the light is read").
 pub fn rule_axes_shape(light: &PointLight, grid: &GridPlacement, shift_cells: f64) -> Vec<(IVec3, [f64; 6])> {
     let mut cells: Vec<(IVec3, [f64; 6])> = Vec::new();
     let shift = shift_cells * grid.cell_size as f64;
@@ -322,6 +339,38 @@ mod tests {
         assert!(plain.iter().any(|(c, v)| (0..6).any(|s| at(&part, *c, s) != v[s])));
     }
 
+    #[test]
+    fn the_read_s_centroid_is_where_the_lookup_reads_a_linear_field() {
+        use super::super::{lookup_point, sample_in_front, sample_trilinear_clamped, ShGrid};
+        // Band 0 of every cell is its centre's height in cells: the read of a floor at height
+        // y is the mean height of its weights.
+        let grid = GridPlacement { origin: Vec3::ZERO, cell_size: 1.0, resolution: 8 };
+        let mut g = ShGrid::zeros(8);
+        for (i, cell) in g.cells.iter_mut().enumerate() {
+            cell[0][0] = (i / 8 % 8) as f64 + 0.5;
+        }
+        for offset in [0.0, 0.25, 0.5, 0.9, 1.3] {
+            for in_front in [false, true] {
+                let places = 1000;
+                let mean = (0..places)
+                    .map(|k| {
+                        let p = DVec3::new(3.3, 3.0 + (k as f64 + 0.5) / places as f64, 4.1);
+                        let q = lookup_point(p, DVec3::Y, 1.0, offset);
+                        let read = if in_front {
+                            sample_in_front(&g, &grid, q, p, DVec3::Y)
+                        } else {
+                            sample_trilinear_clamped(&g, &grid, q)
+                        };
+                        read[0][0] - p.y
+                    })
+                    .sum::<f64>()
+                    / places as f64;
+                let want = read_centroid_cells(offset, in_front);
+                assert!((mean - want).abs() < 1e-3, "offset {offset} in front {in_front}: {mean} against {want}");
+            }
+        }
+    }
+
     /// The flux a light of range `range_cells` cells, half its range above an open floor
     /// (normal +y), gives the floor through the volume read by `rule`, over the exact flux: the
     /// mean over `placements` places of the light in its cell (the read's sums over the floor
@@ -360,19 +409,21 @@ mod tests {
 
     /// docs/technique.md 1c, "Where the light is read": lpv.apply reads a surface half a cell in
     /// front of itself (and only the cells in front of it), so a floor below a small light read
-    /// cells half a cell nearer the light than the ones its light was stored in: two-cell lights
-    /// gave it 1.45 times its light, one-cell lights 0.71 (mean over 12 places of the light in
-    /// its cell). Stored where the read looks, both come nearer (1.17 and 0.84); the spread over
-    /// places stays (docs/results.md).
+    /// cells nearer the light than the ones its light was stored in: two-cell lights gave it
+    /// 1.45 times its light, one-cell lights 0.71 (mean over 12 places of the light in its cell).
+    /// Stored the read's centroid (5/8 of a cell) along each slot's normal, two-cell lights keep
+    /// it within 10 %; one-cell lights come nearer but stay low (docs/results.md).
     #[test]
     fn storing_the_light_where_the_lookup_reads_it_brings_a_floor_its_flux() {
         let rule = super::super::LookupRule { offset_cells: 0.5, in_front: true, dampening: false };
+        let shift = read_centroid_cells(rule.offset_cells, rule.in_front);
+        assert_eq!(shift, 0.625);
         let ratio = |range, shift| floor_flux_ratio(range, rule, shift, 12);
-        let (two_before, two_after) = (ratio(2.0, 0.0), ratio(2.0, 0.5));
-        let (one_before, one_after) = (ratio(1.0, 0.0), ratio(1.0, 0.5));
+        let (two_before, two_after) = (ratio(2.0, 0.0), ratio(2.0, shift));
+        let (one_before, one_after) = (ratio(1.0, 0.0), ratio(1.0, shift));
         eprintln!("two cells {two_before:.3} -> {two_after:.3}, one cell {one_before:.3} -> {one_after:.3}");
-        assert!(two_before > 1.3 && (0.95..1.2).contains(&two_after), "two cells {two_before} -> {two_after}");
-        assert!(one_before < 0.75 && (0.75..1.05).contains(&one_after), "one cell {one_before} -> {one_after}");
+        assert!(two_before > 1.3 && (0.9..1.1).contains(&two_after), "two cells {two_before} -> {two_after}");
+        assert!(one_before < 0.75 && one_after > one_before + 0.05, "one cell {one_before} -> {one_after}");
     }
 
     #[test]
