@@ -336,26 +336,54 @@ pub fn sample_trilinear(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [Sh4; 3] 
     sample_trilinear_clamped(g, grid, p)
 }
 
-/// Trilinear lookup with the sampler's clamp to edge everywhere, also outside the volume.
-pub fn sample_trilinear_clamped(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [Sh4; 3] {
-    let gc = grid.grid_from_world(p).clamp(DVec3::ZERO, DVec3::splat(g.resolution as f64));
+/// The eight cells of the trilinear read at `q` (texel centres at cell centres, clamped to the
+/// volume's edge) and their weights; with `front = Some((p, n))` only the cells whose centres lie
+/// in front of the plane through `p` of normal `n`, `(c - p).n > 0`, their weights renormalised
+/// (all eight, as without, where none is). What [`sample_trilinear_clamped`] and
+/// [`sample_in_front`] read, of SH or of irradiance by axis alike.
+fn read_taps(resolution: u32, grid: &GridPlacement, q: DVec3, front: Option<(DVec3, DVec3)>) -> [(usize, f64); 8] {
+    let gc = grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(resolution as f64));
     let t = gc - DVec3::splat(0.5);
     let i0 = t.floor();
     let f = t - i0;
-    let mut out = [[0.0; 4]; 3];
-    for corner in 0..8 {
-        let o = IVec3::new(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+    let mut taps = [(0, 0.0); 8];
+    let mut total = 0.0;
+    for (corner, tap) in taps.iter_mut().enumerate() {
+        let o = IVec3::new(corner as i32 & 1, (corner as i32 >> 1) & 1, (corner as i32 >> 2) & 1);
         let w = (if o.x == 1 { f.x } else { 1.0 - f.x })
             * (if o.y == 1 { f.y } else { 1.0 - f.y })
             * (if o.z == 1 { f.z } else { 1.0 - f.z });
+        let kept =
+            front.is_none_or(|(p, n)| (i0 + o.as_dvec3() + DVec3::splat(0.5) - grid.grid_from_world(p)).dot(n) > 0.0);
         let c = (IVec3::new(i0.x as i32, i0.y as i32, i0.z as i32) + o)
-            .clamp(IVec3::ZERO, IVec3::splat(g.resolution as i32 - 1));
-        let cell = g.get(c).expect("clamped into the volume");
-        for ch in 0..3 {
-            sh::sh_add_scaled(&mut out[ch], &cell[ch], w);
+            .clamp(IVec3::ZERO, IVec3::splat(resolution as i32 - 1));
+        let w = if kept { w } else { 0.0 };
+        *tap = (cell_index(resolution, c).expect("clamped into the volume"), w);
+        total += w;
+    }
+    if front.is_some() {
+        if total <= 0.0 {
+            return read_taps(resolution, grid, q, None);
+        }
+        taps.iter_mut().for_each(|t| t.1 /= total);
+    }
+    taps
+}
+
+/// An SH volume read with `taps`.
+fn read_sh(g: &ShGrid, taps: &[(usize, f64); 8]) -> [Sh4; 3] {
+    let mut out = [[0.0; 4]; 3];
+    for &(i, w) in taps {
+        for (acc, cell) in out.iter_mut().zip(&g.cells[i]) {
+            sh::sh_add_scaled(acc, cell, w);
         }
     }
     out
+}
+
+/// Trilinear lookup with the sampler's clamp to edge everywhere, also outside the volume.
+pub fn sample_trilinear_clamped(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [Sh4; 3] {
+    read_sh(g, &read_taps(g.resolution, grid, p, None))
 }
 
 /// The lookup of a surface at `p` with unit normal `n` at the point `q` in front of it: the
@@ -368,33 +396,7 @@ pub fn sample_trilinear_clamped(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [
 /// axis-aligned surface lies in front of exactly the cells on its open side, so the test agrees
 /// with the geometry volume's rounding.
 pub fn sample_in_front(g: &ShGrid, grid: &GridPlacement, q: DVec3, p: DVec3, n: DVec3) -> [Sh4; 3] {
-    let gc = grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(g.resolution as f64));
-    let gp = grid.grid_from_world(p);
-    let t = gc - DVec3::splat(0.5);
-    let i0 = t.floor();
-    let f = t - i0;
-    let mut out = [[0.0; 4]; 3];
-    let mut total = 0.0;
-    for corner in 0..8 {
-        let o = IVec3::new(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
-        let w = (if o.x == 1 { f.x } else { 1.0 - f.x })
-            * (if o.y == 1 { f.y } else { 1.0 - f.y })
-            * (if o.z == 1 { f.z } else { 1.0 - f.z });
-        if (i0 + o.as_dvec3() + DVec3::splat(0.5) - gp).dot(n) <= 0.0 {
-            continue;
-        }
-        let c = (IVec3::new(i0.x as i32, i0.y as i32, i0.z as i32) + o)
-            .clamp(IVec3::ZERO, IVec3::splat(g.resolution as i32 - 1));
-        let cell = g.get(c).expect("clamped into the volume");
-        for ch in 0..3 {
-            sh::sh_add_scaled(&mut out[ch], &cell[ch], w);
-        }
-        total += w;
-    }
-    if total <= 0.0 {
-        return sample_trilinear_clamped(g, grid, q);
-    }
-    out.map(|c| c.map(|v| v / total))
+    read_sh(g, &read_taps(g.resolution, grid, q, Some((p, n))))
 }
 
 /// How a surface reads the volume ([`crate::Settings::lookup_offset_cells`],
@@ -468,6 +470,18 @@ fn rule_lookup_point(grid: &GridPlacement, resolution: u32, p: DVec3, n: DVec3, 
     Some(lookup_point(p, n, grid.cell_size as f64, rule.offset_cells))
 }
 
+/// [`rule_lookup_point`] and the cells `rule` reads there ([`read_taps`]).
+fn rule_taps(
+    grid: &GridPlacement,
+    resolution: u32,
+    p: DVec3,
+    n: DVec3,
+    rule: LookupRule,
+) -> Option<(DVec3, [(usize, f64); 8])> {
+    let q = rule_lookup_point(grid, resolution, p, n, rule)?;
+    Some((q, read_taps(resolution, grid, q, rule.in_front.then_some((p, n)))))
+}
+
 /// Indirect radiance (W m^-2 sr^-1) leaving a Lambertian surface at `p` with normal `n`.
 pub fn indirect_radiance(g: &ShGrid, grid: &GridPlacement, p: DVec3, n: DVec3, albedo: DVec3) -> DVec3 {
     indirect_radiance_with(g, grid, p, n, albedo, LookupRule::PAPER)
@@ -509,11 +523,10 @@ pub fn indirect_radiance_with(
     albedo: DVec3,
     rule: LookupRule,
 ) -> DVec3 {
-    let Some(q) = rule_lookup_point(grid, g.resolution, p, n, rule) else {
+    let Some((q, taps)) = rule_taps(grid, g.resolution, p, n, rule) else {
         return DVec3::ZERO;
     };
-    let sh = if rule.in_front { sample_in_front(g, grid, q, p, n) } else { sample_trilinear_clamped(g, grid, q) };
-    let e = irradiance(&sh, n);
+    let e = irradiance(&read_sh(g, &taps), n);
     let factor = if rule.dampening && e.max_element() > 0.0 { dampening_factor(g, grid, q, n) } else { 1.0 };
     albedo * e * factor / PI
 }
@@ -531,20 +544,17 @@ pub fn indirect_radiance_by_axis(
     albedo: DVec3,
     rule: LookupRule,
 ) -> DVec3 {
-    let Some(q) = rule_lookup_point(grid, axes.resolution, p, n, rule) else {
+    let Some((q, taps)) = rule_taps(grid, axes.resolution, p, n, rule) else {
         return DVec3::ZERO;
     };
-    let (a, b) = axes.split();
-    let read = |v: &ShGrid| {
-        if rule.in_front {
-            sample_in_front(v, grid, q, p, n)
-        } else {
-            sample_trilinear_clamped(v, grid, q)
+    let mut cube = [[0.0; 3]; 6];
+    for &(i, w) in &taps {
+        for (slot, v) in cube.iter_mut().zip(&axes.cells[i]) {
+            for ch in 0..3 {
+                slot[ch] += w * v[ch];
+            }
         }
-    };
-    let (ra, rb) = (read(&a), read(&b));
-    let cube: [[f64; 3]; 6] =
-        std::array::from_fn(|s| std::array::from_fn(|ch| if s < 4 { ra[ch][s] } else { rb[ch][s - 4] }));
+    }
     let e = axis_irradiance(&cube, n).max(DVec3::ZERO);
     let factor = if rule.dampening && e.max_element() > 0.0 { dampening_factor(g, grid, q, n) } else { 1.0 };
     albedo * e * factor / PI
