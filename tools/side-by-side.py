@@ -2,15 +2,30 @@
 """Pictures side by side, left to right, into one PNG (the three-panel pictures of
 docs/results.md, each panel written by `lpv tonemap` at one exposure). Needs Pillow.
 
-    python3 tools/side-by-side.py OUT.png IN1.png IN2.png [IN3.png ...]
+    python3 tools/side-by-side.py [--crop X0,Y0,X1,Y1] [--scale S] OUT.png IN1.png IN2.png [IN3.png ...]
+
+--crop keeps the pixels X0 <= x < X1, Y0 <= y < Y1 of each; --scale enlarges each panel S times
+(nearest pixel).
 """
+import argparse
 import sys
 
 from PIL import Image
 
-if len(sys.argv) < 4:
-    sys.exit("usage: tools/side-by-side.py OUT.png IN1.png IN2.png [IN3.png ...]")
-panels = [Image.open(p).convert("RGB") for p in sys.argv[2:]]
+ap = argparse.ArgumentParser(usage=__doc__.strip().splitlines()[-4].strip())
+ap.add_argument("--crop")
+ap.add_argument("--scale", type=int, default=1)
+ap.add_argument("out")
+ap.add_argument("inputs", nargs="+")
+args = ap.parse_args()
+if len(args.inputs) < 2:
+    sys.exit("usage: tools/side-by-side.py [--crop X0,Y0,X1,Y1] [--scale S] OUT.png IN1.png IN2.png [IN3.png ...]")
+panels = [Image.open(p).convert("RGB") for p in args.inputs]
+if args.crop:
+    box = tuple(int(v) for v in args.crop.split(","))
+    panels = [p.crop(box) for p in panels]
+if args.scale > 1:
+    panels = [p.resize((p.width * args.scale, p.height * args.scale), Image.NEAREST) for p in panels]
 h = panels[0].height
 if any(p.height != h for p in panels):
     sys.exit("error: the pictures differ in height: " + ", ".join(f"{p.width}x{p.height}" for p in panels))
@@ -19,4 +34,4 @@ x = 0
 for p in panels:
     out.paste(p, (x, 0))
     x += p.width
-out.save(sys.argv[1])
+out.save(args.out)

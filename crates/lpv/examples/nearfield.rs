@@ -21,40 +21,14 @@
 
 use glam::{DVec3, DVec4, Vec3};
 use lpv::grid::GridPlacement;
-use lpv::reference::geometry::{self, OcclusionModel, Surfel};
-use lpv::reference::{self, sweep, InjectionShift, ShGrid, Vpl};
+use lpv::reference::geometry::{self, OcclusionModel};
+use lpv::reference::{self, sweep, InjectionShift, ShGrid};
 use std::f64::consts::PI;
 
 const HEIGHT: f64 = 8.0;
 const DISTANCES: [f64; 10] = [0.1, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0];
 
-/// The surfels of a rectangle (corner `c`, edges `a` and `b`, normal `n`), `per` to a metre,
-/// and their VPLs where it sends out radiance `l`.
-#[allow(clippy::too_many_arguments)]
-fn rect(
-    surfels: &mut Vec<Surfel>,
-    vpls: &mut Vec<Vpl>,
-    grid: &GridPlacement,
-    c: DVec3,
-    a: DVec3,
-    b: DVec3,
-    n: DVec3,
-    l: f64,
-    per: f64,
-) {
-    let (na, nb) = ((a.length() * per).round() as usize, (b.length() * per).round() as usize);
-    let area = a.length() * b.length() / (na * nb) as f64;
-    let shift = InjectionShift { normal_cells: 0.5, light_cells: 0.0, light: DVec4::Z };
-    for i in 0..na {
-        for j in 0..nb {
-            let p = c + a * ((i as f64 + 0.5) / na as f64) + b * ((j as f64 + 0.5) / nb as f64);
-            surfels.push(Surfel { position: p, normal: n, area, albedo: Some(DVec3::splat(0.5)) });
-            if l > 0.0 {
-                vpls.push(reference::vpl_from_surfel(p, n, DVec3::splat(PI * l * area), grid, &shift));
-            }
-        }
-    }
-}
+mod common;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -69,33 +43,17 @@ fn main() {
     print!("{:18}", "x (m)");
     DISTANCES.iter().for_each(|x| print!(" {x:6.2}"));
     println!();
+    let shift = InjectionShift { normal_cells: 0.5, light_cells: 0.0, light: DVec4::Z };
     for d in [0.0, 0.25, 0.5, 0.75] {
         let (x0, z0) = (2.0 + d * h, 2.0 + d * h);
         let (mut surfels, mut vpls) = (Vec::new(), Vec::new());
         let per = 4.0 * scale as f64;
-        rect(
-            &mut surfels,
-            &mut vpls,
-            &grid,
-            DVec3::new(x0, 1.0, z0),
-            DVec3::X * (18.0 - x0),
-            DVec3::Y * 18.0,
-            DVec3::Z,
-            floor_l,
-            per,
-        );
+        let corner = DVec3::new(x0, 1.0, z0);
+        let floor = (corner, DVec3::X * (18.0 - x0), DVec3::Y * 18.0);
+        common::rect(&mut surfels, &mut vpls, &grid, floor, DVec3::Z, floor_l, per, &shift);
         let floor_surfels = surfels.len();
-        rect(
-            &mut surfels,
-            &mut vpls,
-            &grid,
-            DVec3::new(x0, 1.0, z0),
-            DVec3::Y * 18.0,
-            DVec3::Z * HEIGHT,
-            DVec3::X,
-            wall_l,
-            per,
-        );
+        let wall = (corner, DVec3::Y * 18.0, DVec3::Z * HEIGHT);
+        common::rect(&mut surfels, &mut vpls, &grid, wall, DVec3::X, wall_l, per, &shift);
         let injected = reference::inject(&vpls, &grid);
         let occluders = if geometry_of == "wall" { surfels[floor_surfels..].to_vec() } else { surfels };
         let gv = geometry::inject_geometry(&[occluders], &grid, OcclusionModel::AbsCosine);

@@ -88,8 +88,9 @@ fn lookup(r: vec4<f32>, g: vec4<f32>, b: vec4<f32>, n: vec3<f32>) -> Lookup {
 // The trilinear read at q of the cells in front of the plane through s with normal n
 // (reference::sample_in_front): the hardware's weights (texel centres at cell centres, clamped
 // to the edge), those of the cells behind dropped and the rest renormalised: where no weighted
-// cell is behind (walls through the front half of their cells) or none is in front, the plain
-// trilinear sample; otherwise eight loads per volume.
+// cell is behind (walls through the front half of their cells) or no weighted cell is in front
+// while some cell is, the plain trilinear sample; where no cell read lies in front (a surface
+// facing out of the volume on its face), zero weights; otherwise eight loads per volume.
 struct Taps {
     // Eight loads with the weights below; otherwise one sample at uvw.
     loads: bool,
@@ -109,10 +110,16 @@ fn taps(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Taps {
     let i0 = floor(t);
     let f = t - i0;
     var out = Taps(false, g / res, vec3<i32>(i0), vec4<f32>(0.0), vec4<f32>(0.0));
-    // The corners' signed distances to the plane, d0 + o.n.
-    let d0 = dot(i0 + vec3<f32>(0.5) - (s - params.grid.origin) / params.grid.cell_size, n);
-    let d_lo = vec4<f32>(d0) + vec4<f32>(0.0, n.x, n.y, n.x + n.y);
-    let d_hi = d_lo + vec4<f32>(n.z);
+    // The signed distances to the plane of the cells read, after the clamp to the edge: the
+    // corner at i0 + o reads the cell lo + o dl (dl = 0 along an axis where both corners clamp
+    // to one cell).
+    let top = vec3<f32>(res - 1.0);
+    let lo = clamp(i0, vec3<f32>(0.0), top);
+    let dl = clamp(i0 + vec3<f32>(1.0), vec3<f32>(0.0), top) - lo;
+    let m = n * dl;
+    let d0 = dot(lo + vec3<f32>(0.5) - (s - params.grid.origin) / params.grid.cell_size, n);
+    let d_lo = vec4<f32>(d0) + vec4<f32>(0.0, m.x, m.y, m.x + m.y);
+    let d_hi = d_lo + vec4<f32>(m.z);
     let wxy = vec4<f32>((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
     let w_lo = wxy * (1.0 - f.z);
     let w_hi = wxy * f.z;
@@ -121,6 +128,11 @@ fn taps(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Taps {
     let kept_lo = select(w_lo, vec4<f32>(0.0), b_lo);
     let kept_hi = select(w_hi, vec4<f32>(0.0), b_hi);
     let total = dot(kept_lo + kept_hi, vec4<f32>(1.0));
+    // No cell in front (a surface on the volume's face, facing out of it): nothing.
+    if all(b_lo) && all(b_hi) {
+        out.loads = true;
+        return out;
+    }
     if total <= 0.0 || total >= 1.0 - 1e-6 {
         return out;
     }

@@ -585,9 +585,11 @@ fn near_tie(grid: &GridPlacement, q: DVec3, p: DVec3, n: DVec3) -> bool {
     let i0 =
         (grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(grid.resolution as f64)) - DVec3::splat(0.5)).floor();
     let gp = grid.grid_from_world(p);
+    let top = DVec3::splat(grid.resolution as f64 - 1.0);
     (0..8).any(|c| {
         let o = DVec3::new((c & 1) as f64, ((c >> 1) & 1) as f64, ((c >> 2) & 1) as f64);
-        (i0 + o + DVec3::splat(0.5) - gp).dot(n).abs() < 1e-4
+        // The cell read, after the clamp to the edge.
+        ((i0 + o).clamp(DVec3::ZERO, top) + DVec3::splat(0.5) - gp).dot(n).abs() < 1e-4
     })
 }
 

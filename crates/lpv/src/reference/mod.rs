@@ -338,30 +338,37 @@ pub fn sample_trilinear(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [Sh4; 3] 
 
 /// The eight cells of the trilinear read at `q` (texel centres at cell centres, clamped to the
 /// volume's edge) and their weights; with `front = Some((p, n))` only the cells whose centres lie
-/// in front of the plane through `p` of normal `n`, `(c - p).n > 0`, their weights renormalised
-/// (all eight, as without, where none is). What [`sample_trilinear_clamped`] and
-/// [`sample_in_front`] read, of SH or of irradiance by axis alike.
+/// in front of the plane through `p` of normal `n`, `(c - p).n > 0`, their weights renormalised.
+/// The test is of the cells read, after the clamp to the edge: a surface on the volume's face
+/// that faces out of it has no cell in front and gets nothing (all weights zero), not the edge
+/// cells' light, which lies behind it. Where cells lie in front but none of them has a weight (a
+/// lookup at the surface itself through a plane of cell centres), all eight, as without. What
+/// [`sample_trilinear_clamped`] and [`sample_in_front`] read, of SH or of irradiance by axis
+/// alike.
 fn read_taps(resolution: u32, grid: &GridPlacement, q: DVec3, front: Option<(DVec3, DVec3)>) -> [(usize, f64); 8] {
     let gc = grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(resolution as f64));
     let t = gc - DVec3::splat(0.5);
     let i0 = t.floor();
     let f = t - i0;
     let mut taps = [(0, 0.0); 8];
-    let mut total = 0.0;
+    let (mut total, mut any_in_front) = (0.0, false);
     for (corner, tap) in taps.iter_mut().enumerate() {
         let o = IVec3::new(corner as i32 & 1, (corner as i32 >> 1) & 1, (corner as i32 >> 2) & 1);
         let w = (if o.x == 1 { f.x } else { 1.0 - f.x })
             * (if o.y == 1 { f.y } else { 1.0 - f.y })
             * (if o.z == 1 { f.z } else { 1.0 - f.z });
-        let kept =
-            front.is_none_or(|(p, n)| (i0 + o.as_dvec3() + DVec3::splat(0.5) - grid.grid_from_world(p)).dot(n) > 0.0);
         let c = (IVec3::new(i0.x as i32, i0.y as i32, i0.z as i32) + o)
             .clamp(IVec3::ZERO, IVec3::splat(resolution as i32 - 1));
+        let kept = front.is_none_or(|(p, n)| (c.as_dvec3() + DVec3::splat(0.5) - grid.grid_from_world(p)).dot(n) > 0.0);
+        any_in_front |= kept;
         let w = if kept { w } else { 0.0 };
         *tap = (cell_index(resolution, c).expect("clamped into the volume"), w);
         total += w;
     }
     if front.is_some() {
+        if !any_in_front {
+            return taps;
+        }
         if total <= 0.0 {
             return read_taps(resolution, grid, q, None);
         }
@@ -388,8 +395,9 @@ pub fn sample_trilinear_clamped(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [
 
 /// The lookup of a surface at `p` with unit normal `n` at the point `q` in front of it: the
 /// trilinear read of [`sample_trilinear_clamped`] over only the cells whose centres lie in front
-/// of the surface's plane, `(c - p).n > 0`, their weights renormalised (all eight if none is:
-/// a lookup at the surface itself through a cell centre). The cells behind a surface hold what
+/// of the surface's plane, `(c - p).n > 0`, their weights renormalised ([`read_taps`]: nothing
+/// for a surface facing out of the volume on its face; all eight where the cells in front have
+/// no weight, a lookup at the surface itself through a cell centre). The cells behind a surface hold what
 /// its blocking stopped and what came from behind it: a surface through the middle of a cell is
 /// blocked by that cell's far face (the geometry volume rounds a surface to the nearest face),
 /// so a plain trilinear read half a cell in front blends the dark cell behind it half in. An
@@ -613,6 +621,36 @@ mod axis_tests {
         }
         assert_eq!(at(-0.5 * 0.011), DVec3::ZERO);
         assert_eq!(at(2.0 + 0.5 * 0.011), DVec3::ZERO);
+    }
+
+    /// A surface on the volume's face that faces out of it (the front edge of a slab whose room
+    /// the volume is fitted to) has no cell in front of it and gets nothing, not the edge cells'
+    /// light; facing in, on the same face, and beside the face, along it, it is lit. The
+    /// plain read, without the rule, reads the edge cells.
+    #[test]
+    fn a_surface_facing_out_of_the_volume_on_its_face_gets_nothing() {
+        let grid = GridPlacement { origin: glam::Vec3::ZERO, cell_size: 0.5, resolution: 4 };
+        let mut g = ShGrid::zeros(4);
+        for c in &mut g.cells {
+            *c = [[1.0, 0.3, -0.2, 0.4]; 3];
+        }
+        let rule = LookupRule { offset_cells: 0.5, in_front: true, dampening: false };
+        let at = |p: DVec3, n: DVec3| indirect_radiance_with(&g, &grid, p, n, DVec3::ONE, rule).x;
+        for (p, out) in [
+            (DVec3::new(2.0, 1.1, 0.7), DVec3::X),
+            (DVec3::new(0.0, 1.1, 0.7), DVec3::NEG_X),
+            (DVec3::new(0.3, 2.0, 1.9), DVec3::Y),
+            (DVec3::new(1.3, 0.6, 0.0), DVec3::NEG_Z),
+        ] {
+            assert_eq!(at(p, out), 0.0, "{p} facing {out}");
+            assert!(at(p, -out) > 0.0, "{p} facing {}", -out);
+            let plain = LookupRule { in_front: false, ..rule };
+            assert!(indirect_radiance_with(&g, &grid, p, out, DVec3::ONE, plain).x > 0.0);
+        }
+        // On the bottom face, facing up, beside the side face: the read clamps along x and is lit.
+        assert!(at(DVec3::new(1.99, 0.0, 1.0), DVec3::Y) > 0.0);
+        // Tilted out of the face by a little: still no cell in front.
+        assert_eq!(at(DVec3::new(2.0, 1.0, 1.0), DVec3::new(1.0, 0.1, 0.0).normalize()), 0.0);
     }
 
     /// The figures docs/technique.md 5 gives for normals off the axes, over 200 000 random
@@ -863,7 +901,9 @@ mod in_front_tests {
     #[test]
     fn the_lookup_in_front_is_a_weighted_mean_of_the_cells_in_front() {
         // Any surface and normal: a constant volume reads the constant, and the result lies
-        // between the smallest and the largest of the cells in front.
+        // between the smallest and the largest of the cells read (after the clamp to the edge)
+        // in front; where none is, which half a cell in front happens only beside the volume's
+        // faces (a surface facing out of it there), nothing.
         let grid = GridPlacement { origin: Vec3::new(-1.0, 0.5, 2.0), cell_size: 0.25, resolution: 8 };
         let mut rng = rand::rngs::StdRng::seed_from_u64(5);
         let mut g = ShGrid::zeros(8);
@@ -874,12 +914,12 @@ mod in_front_tests {
         for c in &mut constant.cells {
             c[2][1] = 0.75;
         }
+        let mut none_in_front = 0;
         for _ in 0..2000 {
             let p = grid.origin.as_dvec3() + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0;
             let n = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
                 .normalize();
             let q = lookup_point(p, n, 0.25, 0.5);
-            assert!((sample_in_front(&constant, &grid, q, p, n)[2][1] - 0.75).abs() < 1e-12);
             let gq = grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(8.0)) - DVec3::splat(0.5);
             let i0 = gq.floor();
             let gp = grid.grid_from_world(p);
@@ -887,17 +927,25 @@ mod in_front_tests {
             for c in 0..8 {
                 let o = DVec3::new((c & 1) as f64, ((c >> 1) & 1) as f64, ((c >> 2) & 1) as f64);
                 let cell = (i0 + o).clamp(DVec3::ZERO, DVec3::splat(7.0));
-                if (i0 + o + DVec3::splat(0.5) - gp).dot(n) > 0.0 {
+                if (cell + DVec3::splat(0.5) - gp).dot(n) > 0.0 {
                     let v = g.get(IVec3::new(cell.x as i32, cell.y as i32, cell.z as i32)).unwrap()[0][0];
                     lo = lo.min(v);
                     hi = hi.max(v);
                 }
             }
-            // Half a cell in front, some cell of the read is always in front.
-            assert!(lo <= hi, "no cell in front at {p} {n}");
             let v = sample_in_front(&g, &grid, q, p, n)[0][0];
+            if lo > hi {
+                // Only beside the volume's faces, where the read's corners reach past them.
+                assert!(i0.min_element() < 0.0 || i0.max_element() + 1.0 > 7.0, "no cell in front at {p} {n}");
+                assert_eq!(v, 0.0);
+                assert_eq!(sample_in_front(&constant, &grid, q, p, n)[2][1], 0.0);
+                none_in_front += 1;
+                continue;
+            }
+            assert!((sample_in_front(&constant, &grid, q, p, n)[2][1] - 0.75).abs() < 1e-12);
             assert!(v >= lo - 1e-12 && v <= hi + 1e-12, "{v} outside [{lo}, {hi}]");
         }
+        assert!((1..200).contains(&none_in_front), "{none_in_front} of 2000 reads with no cell in front");
     }
 }
 
