@@ -12,14 +12,15 @@ import sys
 
 from PIL import Image
 
-ap = argparse.ArgumentParser(usage=__doc__.strip().splitlines()[-4].strip())
+USAGE = "tools/side-by-side.py [--crop X0,Y0,X1,Y1] [--scale S] OUT.png IN1.png IN2.png [IN3.png ...]"
+ap = argparse.ArgumentParser(usage=USAGE)
 ap.add_argument("--crop")
 ap.add_argument("--scale", type=int, default=1)
 ap.add_argument("out")
 ap.add_argument("inputs", nargs="+")
 args = ap.parse_args()
 if len(args.inputs) < 2:
-    sys.exit("usage: tools/side-by-side.py [--crop X0,Y0,X1,Y1] [--scale S] OUT.png IN1.png IN2.png [IN3.png ...]")
+    sys.exit("usage: " + USAGE)
 panels = [Image.open(p).convert("RGB") for p in args.inputs]
 if args.crop:
     box = tuple(int(v) for v in args.crop.split(","))
