@@ -164,7 +164,14 @@ struct RenderArgs {
     /// radiance, negative where they darken it; needs probes); `rsm-flux`, `rsm-normal`,
     /// `rsm-depth`, `volume` and `geometry` write the viewer's debug views of the first sun's
     /// RSM and of the middle horizontal slice of the light and geometry volumes, of the finest
-    /// cascade (docs/technique.md 9), as rsm-flux.png and so on.
+    /// cascade (docs/technique.md 9), as rsm-flux.png and so on; `gbuffer` writes the last
+    /// frame's G-buffer as 32-bit EXRs: position.exr (world position, from depth at each pixel's
+    /// centre), normal.exr (world unit normal) and albedo.exr (linear), all three 0 where the
+    /// pixel sees the background (a zero normal marks it); `volume-axes` writes the finest
+    /// cascade's irradiance by axis as the lookup read it (volume_axes.exr, W/m^2, `n` wide and
+    /// `6 n^2` high: the slots `+x, -x, +y, -y, +z, -z` one after another, each `z` by `z`, each
+    /// `z` its `n` rows `y` of `n` cells `x`; needs the sweep); both for measuring the volume
+    /// outside lpv (tools/cell-floor.py).
     #[arg(long, value_enum)]
     debug: Vec<DebugImage>,
 }
@@ -180,6 +187,8 @@ enum DebugImage {
     RsmDepth,
     Volume,
     Geometry,
+    Gbuffer,
+    VolumeAxes,
 }
 
 /// How the image and the volume are made: shared by `render` and `stability`.
@@ -842,6 +851,9 @@ fn render(args: &RenderArgs) -> Result<()> {
     check_render_args(args)?;
     output::check_writable(&args.out)?;
     let (settings, ctx) = args.technique.settings_and_gpu(&args.view, args.width, args.height)?;
+    if args.debug.contains(&DebugImage::VolumeAxes) && settings.lpv.transport != lpv::Transport::Sweep {
+        bail!("--debug volume-axes needs the irradiance by axis, which only the sweep makes (--transport sweep)");
+    }
     let (scene, camera) = args.view.load()?;
     let stage = progress::Stage::start("building the renderer (pipelines, scene upload)");
     let mut renderer = Renderer::new(&ctx, &scene, &settings)?;
@@ -951,6 +963,28 @@ fn render(args: &RenderArgs) -> Result<()> {
             .read_probes(&ctx)?
             .ok_or_else(|| anyhow::anyhow!("--debug probes needs probes (--probe, or lpv_probe nodes in the scene)"))?;
         extras.push(("probes.exr", output::Extra::Exr(p.iter().map(|c| [c[0], c[1], c[2]]).collect())));
+    }
+    if args.debug.contains(&DebugImage::Gbuffer) {
+        let surfaces = renderer.read_surfaces(&ctx)?;
+        let albedo = renderer.read_albedo(&ctx)?;
+        let (mut position, mut normal) = (Vec::with_capacity(surfaces.len()), Vec::with_capacity(surfaces.len()));
+        let mut colour = Vec::with_capacity(surfaces.len());
+        for (s, a) in surfaces.iter().zip(albedo) {
+            let (p, n, a) = s.map_or(([0.0; 3], [0.0; 3], [0.0; 3]), |(p, n)| (p.to_array(), n.to_array(), a));
+            position.push(p);
+            normal.push(n);
+            colour.push(a);
+        }
+        extras.push(("position.exr", output::Extra::Exr(position)));
+        extras.push(("normal.exr", output::Extra::Exr(normal)));
+        extras.push(("albedo.exr", output::Extra::Exr(colour)));
+    }
+    if args.debug.contains(&DebugImage::VolumeAxes) {
+        let axes = renderer
+            .read_axis_irradiance(&ctx, 0)?
+            .ok_or_else(|| anyhow::anyhow!("--debug volume-axes: this volume has no irradiance by axis"))?;
+        let n = settings.lpv.grid_resolution;
+        extras.push(("volume_axes.exr", output::Extra::ExrOfSize(n, 6 * n * n, axes)));
     }
     let passes: BTreeMap<String, f64> = samples.into_iter().map(|(k, mut v)| (k, median(&mut v))).collect();
     let timing = if args.frames == 1 {

@@ -34,12 +34,14 @@ pub fn check_writable(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// A further image of the frame's size, written with the rest.
+/// A further image, written with the rest: of the frame's size unless it says its own.
 pub enum Extra {
     /// RGBA8, written as PNG.
     Png(Vec<u8>),
     /// Linear RGB, written as EXR.
     Exr(Vec<[f32; 3]>),
+    /// Linear RGB of its own width and height (a volume's cells laid out as an image).
+    ExrOfSize(u32, u32, Vec<[f32; 3]>),
 }
 
 /// `extras`: more images (name, pixels), written with the rest.
@@ -86,6 +88,7 @@ pub fn write_all(
                 )
                 .with_context(|| format!("cannot write {}", t.display()))?,
                 Extra::Exr(rgb) => write_exr(t, w, h, rgb)?,
+                Extra::ExrOfSize(width, height, rgb) => write_exr(t, *width, *height, rgb)?,
             }
         }
         let mut next = 4 + extras.len();

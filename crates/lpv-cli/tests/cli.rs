@@ -582,6 +582,78 @@ fn render_writes_the_debug_views_of_the_rsm_and_the_volumes() {
 }
 
 /// `--ssao on --debug ssao` writes the factor as ssao.png and times `render.ssao`;
+/// `--debug gbuffer` writes each pixel's world position, normal and albedo: on cornell's
+/// ceiling, where each pixel's camera ray meets the plane y = 1 and the normal points down.
+#[test]
+fn gbuffer_debug_images_are_where_the_camera_rays_meet_the_ceiling() {
+    let out = temp_dir("gbuffer");
+    let (w, h) = (96, 54);
+    let r = lpv()
+        .args(["render", "cornell", "--debug", "gbuffer", "--width", "96", "--height", "54", "--frames", "1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "render failed: {}", String::from_utf8_lossy(&r.stderr));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("position.exr, normal.exr, albedo.exr"), "{stdout}");
+    let (position, normal, albedo) =
+        (read_exr(&out.join("position.exr")), read_exr(&out.join("normal.exr")), read_exr(&out.join("albedo.exr")));
+    assert_eq!((position.0, position.1, normal.0, albedo.1), (w, h, w, h));
+    let mut on_ceiling = 0;
+    for (i, expected) in ceiling_points(w, h).into_iter().enumerate() {
+        let n = Vec3::from(normal.2[i]);
+        if n == Vec3::ZERO {
+            // The background: all three zero.
+            assert!(position.2[i] == [0.0; 3] && albedo.2[i] == [0.0; 3] && expected.is_none(), "pixel {i}");
+            continue;
+        }
+        assert!((n.length() - 1.0).abs() < 1e-3, "pixel {i}: normal {n}");
+        assert!(
+            albedo.2[i].iter().all(|&a| (0.0..=1.0).contains(&a)) && albedo.2[i][1] > 0.0,
+            "pixel {i}: {:?}",
+            albedo.2[i]
+        );
+        if let Some(p) = expected {
+            let got = Vec3::from(position.2[i]);
+            assert!(got.distance(p) < 2e-3, "pixel {i}: position {got}, the ray meets the ceiling at {p}");
+            assert!(n.dot(Vec3::NEG_Y) > 0.999, "pixel {i}: ceiling normal {n}");
+            on_ceiling += 1;
+        }
+    }
+    assert!(on_ceiling > w * h / 20, "{on_ceiling} ceiling pixels");
+}
+
+/// `--debug volume-axes` writes the irradiance by axis, `n` wide and `6 n^2` high, finite and
+/// not negative, some of it lit; without the sweep it is refused in one line.
+#[test]
+fn volume_axes_debug_image_is_the_volume_s_six_slots() {
+    let out = temp_dir("volume-axes");
+    let r = lpv()
+        .args(["render", "cornell", "--grid", "8", "--debug", "volume-axes", "--width", "32", "--height", "18"])
+        .args(["--frames", "1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "render failed: {}", String::from_utf8_lossy(&r.stderr));
+    let (w, h, axes) = read_exr(&out.join("volume_axes.exr"));
+    assert_eq!((w, h), (8, 6 * 8 * 8));
+    assert!(axes.iter().flatten().all(|v| v.is_finite() && *v >= 0.0));
+    // Every slot lit somewhere: light travels every way in a closed box.
+    for slot in axes.chunks(8 * 8 * 8) {
+        assert!(slot.iter().any(|c| c[1] > 0.0), "a slot with no light");
+    }
+    let bad = lpv()
+        .args(["render", "cornell", "--transport", "propagation", "--debug", "volume-axes", "--width", "32"])
+        .args(["--height", "18"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        !bad.status.success() && stderr.contains("--transport sweep") && stderr.trim().lines().count() == 1,
+        "{stderr}"
+    );
+}
+
 /// `lpv compare --ssao-mask` scores the occluded pixels; `--debug ssao` alone is refused.
 #[test]
 fn ssao_debug_image_timing_and_compare_mask() {

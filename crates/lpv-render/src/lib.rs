@@ -1029,6 +1029,19 @@ impl Renderer {
         }
     }
 
+    /// Cascade `cascade`'s irradiance by axis as `lpv.apply` read it in the last frame
+    /// ([`lpv::Lpv::axis_irradiance_texture`]: slab `s` of the slots `+x, -x, +y, -y, +z, -z`,
+    /// then `z`, `y`, `x`; rgb, W/m^2), `None` where the lookup has no such volume (without the
+    /// sweep).
+    pub fn read_axis_irradiance(&self, ctx: &GpuContext, cascade: usize) -> Result<Option<Vec<[f32; 3]>>, RenderError> {
+        let texture = self.lpv.levels()[cascade].axis_irradiance_texture();
+        if texture.size().width <= 1 {
+            return Ok(None);
+        }
+        let v = ctx.read_texture_f32(texture)?;
+        Ok(Some(v.chunks_exact(4).map(|c| [c[0], c[1], c[2]]).collect()))
+    }
+
     /// The debug view shown ([`Renderer::set_debug_view`]).
     pub fn debug_view(&self) -> DebugSelection {
         self.debug_selection
