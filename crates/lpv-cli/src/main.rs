@@ -232,6 +232,11 @@ pub(crate) struct TechniqueArgs {
     /// trilinear lookup (off, the paper's). Default: the preset's.
     #[arg(long, value_enum)]
     lookup_in_front: Option<Toggle>,
+    /// With --lookup-in-front on and occlusion: weigh each cell the lookup reads by the surfaces
+    /// between the lookup point and the cell (on), as the geometry volume places them within
+    /// their cells, or not (off, as before; the paper preset's). Default: the preset's.
+    #[arg(long, value_enum)]
+    lookup_surfaces: Option<Toggle>,
     /// What the lookup reads a surface's irradiance from: `axes` (the sweep's irradiance on
     /// the six axis normals, exact clamped cosine, never negative) or `sh` (the two SH bands,
     /// the paper's; the only one --transport propagation has). Default: the preset's, `sh`
@@ -374,6 +379,7 @@ impl TechniqueArgs {
             temporal_window: self.temporal.unwrap_or(base.temporal_window),
             lookup_offset_cells: self.lookup_offset.unwrap_or(base.lookup_offset_cells),
             lookup_in_front: on(self.lookup_in_front, base.lookup_in_front),
+            lookup_surfaces: on(self.lookup_surfaces, base.lookup_surfaces),
             lookup_basis: match self.lookup_basis {
                 Some(LookupBasisArg::Sh) => lpv::LookupBasis::Sh,
                 Some(LookupBasisArg::Axes) => lpv::LookupBasis::Axes,
@@ -474,6 +480,7 @@ fn settings_json(s: &lpv::Settings) -> serde_json::Value {
         "temporal_window": s.temporal_window,
         "lookup_offset_cells": s.lookup_offset_cells,
         "lookup_in_front": s.lookup_in_front,
+        "lookup_surfaces": s.lookup_surfaces,
         "lookup_basis": match s.lookup_basis {
             lpv::LookupBasis::Sh => "sh",
             lpv::LookupBasis::Axes => "axes",

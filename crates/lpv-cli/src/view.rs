@@ -51,7 +51,7 @@ pub struct ViewArgs {
     #[arg(long, default_value = "")]
     hold: String,
     /// Scripted: change a setting before the first frame, KEY=VALUE: occlusion, dampening,
-    /// lookup-in-front, lookup-axes, ssao, ssgi, glossy, fly (on or off); exposure, fog, sun-scale, normal-shift, light-shift
+    /// lookup-in-front, lookup-surfaces, lookup-axes, ssao, ssgi, glossy, fly (on or off); exposure, fog, sun-scale, normal-shift, light-shift
     /// (numbers); grid, iterations, cascades, cascade, slice, sun-index (whole numbers); sun
     /// (AZIMUTH,ELEVATION in degrees); view (final, direct, indirect, cascades, rsm-flux,
     /// rsm-normal, rsm-depth, volume, geometry).
@@ -124,6 +124,7 @@ impl Live {
             "occlusion" => s.lpv.geometry_volume = on()?,
             "dampening" => s.lpv.dampening = on()?,
             "lookup-in-front" => s.lpv.lookup_in_front = on()?,
+            "lookup-surfaces" => s.lpv.lookup_surfaces = on()?,
             "lookup-axes" => {
                 let axes = on()?;
                 if axes && s.lpv.transport != lpv::Transport::Sweep {
@@ -161,7 +162,7 @@ impl Live {
                 (self.sun_azimuth, self.sun_elevation) = (az, el);
             }
             _ => bail!(
-                "--set {k}: unknown key (occlusion, dampening, lookup-in-front, lookup-axes, ssao, ssgi, glossy, fly, exposure, fog, sun-scale, \
+                "--set {k}: unknown key (occlusion, dampening, lookup-in-front, lookup-surfaces, lookup-axes, ssao, ssgi, glossy, fly, exposure, fog, sun-scale, \
                  normal-shift, light-shift, grid, iterations, cascades, cascade, slice, sun-index, view, sun)"
             ),
         }
@@ -764,6 +765,7 @@ fn settings_panel(ui: &mut egui::Ui, live: &mut Live, facts: &PanelFacts) {
     ui.checkbox(&mut s.lpv.geometry_volume, "occlusion (geometry volume)");
     ui.checkbox(&mut s.lpv.dampening, "dampening");
     ui.checkbox(&mut s.lpv.lookup_in_front, "lookup in front of the surface");
+    ui.checkbox(&mut s.lpv.lookup_surfaces, "lookup sees the surfaces in the cells");
     if s.lpv.transport == lpv::Transport::Sweep {
         let mut axes = s.lpv.lookup_basis == lpv::LookupBasis::Axes;
         if ui.checkbox(&mut axes, "irradiance by axis (else SH)").changed() {
@@ -1082,6 +1084,7 @@ mod tests {
             "occlusion",
             "dampening",
             "lookup-in-front",
+            "lookup-surfaces",
             "lookup-axes",
             "ssao",
             "ssgi",

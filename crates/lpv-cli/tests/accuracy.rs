@@ -14,10 +14,11 @@ fn shared_scene() -> PathBuf {
     p
 }
 
-/// The indirect relative MAE recorded in docs/results.md ("Reach") for the defaults (32^3, the
-/// sweep transport with 4 bins per face side and its temporal jitter, geometry volume, injection
-/// shift, the lookup half a cell out over the cells in front, read by axis).
-const RECORDED_INDIRECT_REL_MAE: f64 = 0.225;
+/// The indirect relative MAE recorded in docs/results.md ("The surfaces in the cells") for the
+/// defaults (32^3, the sweep transport with 4 bins per face side and its temporal jitter,
+/// geometry volume, injection shift, the lookup half a cell out over the cells in front weighed
+/// by the surfaces in the cells, read by axis; 0.225 without the surfaces).
+const RECORDED_INDIRECT_REL_MAE: f64 = 0.224;
 
 #[test]
 fn cornell_sun_matches_the_path_tracer() {
@@ -57,12 +58,12 @@ fn cornell_sun_matches_the_path_tracer() {
         "indirect rel MAE {mae:.3} rose more than 5 points above the recorded {RECORDED_INDIRECT_REL_MAE}"
     );
     // Issue 23: what a person sees, guarded at the recorded figures (docs/results.md, "The
-    // picture", the irradiance by axis): FLIP of the picture 0.278, band-pass error of the
-    // indirect light 0.130 (read from two SH bands: 0.367 and 0.148).
+    // surfaces in the cells"): FLIP of the picture 0.279, band-pass error of the indirect light
+    // 0.127 (0.278 and 0.130 without the surfaces; read from two SH bands: 0.367 and 0.148).
     let p = &m["perceptual"];
     let (flip, band) = (p["picture_flip"].as_f64().unwrap(), p["indirect_bandpass"].as_f64().unwrap());
-    assert!(flip <= 0.278 + 0.02, "picture FLIP {flip:.3} rose above the recorded 0.278");
-    assert!(band <= 0.130 + 0.01, "indirect band-pass error {band:.3} rose above the recorded 0.130");
+    assert!(flip <= 0.279 + 0.02, "picture FLIP {flip:.3} rose above the recorded 0.279");
+    assert!(band <= 0.127 + 0.01, "indirect band-pass error {band:.3} rose above the recorded 0.127");
     assert!(out.join("error_indirect.png").is_file() && out.join("error_direct.png").is_file());
     std::fs::remove_dir_all(&out).ok();
 }
@@ -153,10 +154,11 @@ fn builtin_atrium_against_its_reference() {
 /// The box lit by a spot light and by a point light (issue 12) against their path-traced
 /// references (tools/reference/cornell-spot and cornell-point, made with glTF's spot falloff):
 /// direct energy within 3 %, indirect energy 0.67 to 1.5, and the indirect error guarded at its
-/// recorded figure (spot 12.5 %, point 9.1 %; 18.9 % and 14.5 % read from two SH bands).
+/// recorded figure (spot 12.4 %, point 9.0 %, docs/results.md "The surfaces in the cells"; 12.5 %
+/// and 9.1 % without the surfaces, 18.9 % and 14.5 % read from two SH bands).
 #[test]
 fn spot_and_point_lit_boxes_against_their_references() {
-    for (name, recorded) in [("cornell-spot", 0.125), ("cornell-point", 0.091)] {
+    for (name, recorded) in [("cornell-spot", 0.124), ("cornell-point", 0.090)] {
         let m = render_and_compare(name, &[name], &builtin_reference(name));
         println!("{name}: {m}");
         let e = m["direct"]["energy"]["luminance"].as_f64().unwrap();
@@ -171,9 +173,10 @@ fn spot_and_point_lit_boxes_against_their_references() {
 
 /// The held-out scenes (issue 23, part 5: references of our own that no default was tuned on;
 /// tools/reference/README.md): the indirect energy within 0.1 of its recorded figure and the
-/// MAE at most 5 points above it (docs/results.md, "The picture", the irradiance by axis:
-/// thin-wall's room A 1.003 and 15.7 %, the atrium's courtyard 0.990 and 22.5 %, the room lit
-/// through its roof 1.080 and 28.7 %; read from two SH bands 0.897 and 20.7 %, 0.924 and 21.8 %,
+/// MAE at most 5 points above it (docs/results.md, "The surfaces in the cells": thin-wall's room
+/// A 1.004 and 15.7 %, the atrium's courtyard 1.003 and 21.9 %, the room lit through its roof
+/// 0.984 and 19.0 %; without the surfaces 1.003 and 15.7 %, 0.990 and 22.5 %, 1.080 and
+/// 28.7 %; read from two SH bands 0.897 and 20.7 %, 0.924 and 21.8 %,
 /// 1.055 and 38.2 %; the last 0.672 and 80.7 % before a lit roof's light stopped crossing the
 /// roof).
 #[test]
@@ -181,9 +184,9 @@ fn held_out_scenes_against_their_references() {
     let roof = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tools/reference/scenes/roof_room.gltf");
     let roof = roof.to_str().unwrap();
     for (name, args, energy, mae) in [
-        ("thin-wall-a", vec!["thin-wall", "--camera", "0"], 1.003, 0.157),
-        ("atrium-courtyard", vec!["atrium", "--camera", "0"], 0.990, 0.225),
-        ("roof-room", vec![roof], 1.080, 0.287),
+        ("thin-wall-a", vec!["thin-wall", "--camera", "0"], 1.004, 0.157),
+        ("atrium-courtyard", vec!["atrium", "--camera", "0"], 1.003, 0.219),
+        ("roof-room", vec![roof], 0.984, 0.190),
     ] {
         let m = render_and_compare(name, &args, &builtin_reference(name));
         let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();

@@ -1151,7 +1151,9 @@ fn ssgi_matches_its_cpu_reference_and_adds_to_the_volume() {
         for (got, want) in with.final_rgba8[4 * i..4 * i + 3].iter().zip(want) {
             worst = worst.max((*got as i32 - want).abs());
         }
-        moved += want.iter().zip(volume_only).any(|(a, b)| (a - b).abs() >= 3) as usize;
+        // Moved by more than the composite check's tolerance of 1/255: a pixel where a composite
+        // that left SSGI out would fail that check.
+        moved += want.iter().zip(volume_only).any(|(a, b)| (a - b).abs() >= 2) as usize;
     }
     assert!(worst <= 1, "final.png differs from the tone curve of direct + volume + SSGI by {worst}/255");
     assert!(moved > (w * h) as usize / 200, "SSGI moves only {moved} pixels of final.png: the test checks little");

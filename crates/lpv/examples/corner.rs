@@ -10,11 +10,13 @@
 //! for the wall, when the floor is lit). Both surfaces lie at the fraction `d` of a cell given
 //! per row.
 //!
-//! `cargo run --release -p lpv --example corner [ORIGIN] [GEOMETRY] [D,D,...] [LIGHT_SHIFT]`: the
+//! `cargo run --release -p lpv --example corner [ORIGIN] [GEOMETRY] [D,D,...] [LIGHT_SHIFT] [SURFACES]`: the
 //! corner at `ORIGIN + d` m on x and z (default 2; 0 puts it on the volume's faces), `GEOMETRY`
 //! `all` (default) or `none` (no occlusion), the fractions `d` (default 0, 0.25, 0.5, 0.75), the
 //! VPLs' shift towards the light in cells (`Settings::light_shift_cells`; default 0, the light
-//! along [`SUN`]) besides the half cell along the normal.
+//! along [`SUN`]) besides the half cell along the normal, `SURFACES` `on` (default) or `off`: the
+//! read's cells weighed by the surfaces between them and the lookup point
+//! (`Settings::lookup_surfaces`, from the same surfels; only with the geometry).
 use glam::{DVec3, DVec4, Vec3};
 use lpv::grid::GridPlacement;
 use lpv::reference::geometry::{self, OcclusionModel};
@@ -34,10 +36,11 @@ fn main() {
     let origin: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(2.0);
     let occl = args.get(2).map(String::as_str) != Some("none");
     let light_cells: f64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let seen = args.get(5).map(String::as_str) != Some("off");
     let h = 1.0;
     let n = 16;
     let grid = GridPlacement { origin: Vec3::ZERO, cell_size: h as f32, resolution: n };
-    println!("corner at {origin} m, occlusion {occl}, light shift {light_cells} cells; floor E/(pi L) at x m from the wall; then the wall's at z m above the floor");
+    println!("corner at {origin} m, occlusion {occl}, light shift {light_cells} cells, surfaces {seen}; floor E/(pi L) at x m from the wall; then the wall's at z m above the floor");
     let ds: Vec<f64> =
         args.get(3).map(|s| s.split(',').map(|x| x.parse().unwrap()).collect()).unwrap_or(vec![0.0, 0.25, 0.5, 0.75]);
     let shift = InjectionShift { normal_cells: 0.5, light_cells, light: SUN };
@@ -53,6 +56,8 @@ fn main() {
             let wall = (corner, DVec3::Y * n as f64, DVec3::Z * HEIGHT.min(n as f64 - z0));
             common::rect(&mut surfels, &mut vpls, &grid, wall, DVec3::X, 1.0, per, &shift);
             let injected = reference::inject(&vpls, &grid);
+            let cell_surfaces = geometry::cell_surfaces(std::slice::from_ref(&surfels), &grid);
+            let surfaces = (occl && seen).then_some(&cell_surfaces);
             let gv = geometry::inject_geometry(&[surfels], &grid, OcclusionModel::AbsCosine);
             let (faces, bins) = (geometry::face_transmittance(&gv, n), sweep::bin_transmittance(&gv, n, 4));
             let occlusion = occl.then_some(sweep::SweepOcclusion { bins: &bins, faces: &faces });
@@ -71,7 +76,7 @@ fn main() {
             let rule = LookupRule { offset_cells: 0.5, in_front: true, dampening: false };
             // Albedo 1: E / pi.
             let read = |p: DVec3, nrm: DVec3| {
-                reference::indirect_radiance_by_axis(&sh, &axes, &grid, p, nrm, DVec3::ONE, rule).x
+                reference::indirect_radiance_by_axis_seen(&sh, &axes, &grid, p, nrm, DVec3::ONE, rule, surfaces).x
             };
             print!("d {d:.2} floor lit {floor_l}: floor");
             for x in DISTANCES {

@@ -68,11 +68,14 @@ pub(crate) struct ApplyRule {
     pub cascaded: bool,
     /// Read the sweep's irradiance by axis ([`crate::LookupBasis::Axes`]), not the SH.
     pub axes: bool,
+    /// With `in_front`: weigh the cells by the surfaces between the lookup point and them
+    /// ([`crate::Settings::lookup_surfaces`], the geometry resolve's surfaces buffer).
+    pub surfaces: bool,
 }
 
 impl Apply {
     pub fn new(device: &wgpu::Device, width: u32, height: u32, rule: ApplyRule) -> Self {
-        let ApplyRule { dampening, lookup_offset, in_front, cascaded, axes: cube } = rule;
+        let ApplyRule { dampening, lookup_offset, in_front, cascaded, axes: cube, surfaces } = rule;
         let module = util::shader(device, "lpv.apply", include_str!("apply.wgsl"));
         let d3 = wgpu::TextureViewDimension::D3;
         let filterable = wgpu::TextureSampleType::Float { filterable: true };
@@ -97,6 +100,7 @@ impl Apply {
                 util::float_texture(14, false),
                 util::texture(15, filterable, d3),
                 util::texture(16, filterable, d3),
+                util::storage(17, true),
             ],
         );
         let constants = [
@@ -105,6 +109,7 @@ impl Apply {
             ("IN_FRONT", in_front as u32 as f64),
             ("CASCADED", cascaded as u32 as f64),
             ("CUBE", cube as u32 as f64),
+            ("SURFACES", (surfaces && in_front) as u32 as f64),
         ];
         let pipeline = util::compute_pipeline_with(device, "lpv.apply", &module, "apply", &layout, &constants);
         let params = util::params_buffer(device, "lpv.apply.params", std::mem::size_of::<ApplyUniforms>() as u64);
@@ -128,6 +133,7 @@ impl Apply {
         volume: &[wgpu::TextureView; 5],
         ring: Option<&[wgpu::TextureView; 5]>,
         finer: Option<&wgpu::TextureView>,
+        surfaces: &wgpu::Buffer,
     ) -> wgpu::BindGroup {
         let ring = ring.unwrap_or(volume);
         util::bind_group(
@@ -152,6 +158,7 @@ impl Apply {
                 (14, wgpu::BindingResource::TextureView(finer.unwrap_or(&self.zero))),
                 (15, wgpu::BindingResource::TextureView(&volume[4])),
                 (16, wgpu::BindingResource::TextureView(&ring[4])),
+                (17, surfaces.as_entire_binding()),
             ],
         )
     }

@@ -20,6 +20,9 @@ const EDGE_TOLERANCE_CELLS: f32 = 0.01;
 // Read the sweep's irradiance by axis (cube, ring_cube) instead of the SH volumes' irradiance
 // (reference::axis_irradiance).
 override CUBE: bool = false;
+// With IN_FRONT: each cell's weight times the transmittance of the surfaces between the lookup
+// point and its centre (Settings::lookup_surfaces; reference::geometry::CellSurfaces::between).
+override SURFACES: bool = false;
 
 struct ApplyParams {
     grid: Grid,
@@ -59,6 +62,9 @@ struct ApplyParams {
 // ring volume's; each a texel when not CUBE).
 @group(0) @binding(15) var cube: texture_3d<f32>;
 @group(0) @binding(16) var ring_cube: texture_3d<f32>;
+// [cell][axis] pack2x16unorm(plane's position within the cell, coverage), written by
+// lpv.geometry_resolve (zero without the geometry volume; read only when SURFACES).
+@group(0) @binding(17) var<storage, read> surfaces: array<u32>;
 
 fn volume_uvw(p: vec3<f32>) -> vec3<f32> {
     return (p - params.grid.origin) / (params.grid.cell_size * f32(params.grid.resolution));
@@ -103,6 +109,53 @@ struct Taps {
     w1: vec4<f32>,
 }
 
+// The transmittance of a plane (position within its cell along `axis` from the cell's lowest
+// corner `lo`, coverage) between the grid points `start` and `end`
+// (reference::geometry::CellSurfaces::plane_between): 1 - coverage where it lies between them
+// or `end` lies on it.
+fn plane_between(v: vec2<f32>, lo: f32, start: f32, end: f32) -> f32 {
+    let x = lo + v.x;
+    let a = start - x;
+    if v.y <= 0.0 || a == 0.0 || a * (end - x) > 0.0 {
+        return 1.0;
+    }
+    return 1.0 - v.y;
+}
+
+// A cell's three planes, unpacked.
+fn cell_planes(cell: vec3<f32>) -> array<vec2<f32>, 3> {
+    let n = params.grid.resolution;
+    let k = vec3<u32>(cell);
+    let base = (k.x + n * (k.y + n * k.z)) * 3u;
+    return array<vec2<f32>, 3>(
+        unpack2x16unorm(surfaces[base]),
+        unpack2x16unorm(surfaces[base + 1u]),
+        unpack2x16unorm(surfaces[base + 2u]),
+    );
+}
+
+// The surfaces between the grid point `g` in cell `home` (planes `hp`) and the centre of cell c
+// (reference::geometry::CellSurfaces::between): along each axis home's plane, and c's where c
+// lies in the next layer along it.
+fn surfaces_between(home: vec3<f32>, hp: array<vec2<f32>, 3>, c: vec3<f32>, g: vec3<f32>) -> f32 {
+    let end = c + vec3<f32>(0.5);
+    var t = plane_between(hp[0], home.x, g.x, end.x) * plane_between(hp[1], home.y, g.y, end.y)
+        * plane_between(hp[2], home.z, g.z, end.z);
+    if any(c != home) {
+        let cp = cell_planes(c);
+        if c.x != home.x {
+            t *= plane_between(cp[0], c.x, g.x, end.x);
+        }
+        if c.y != home.y {
+            t *= plane_between(cp[1], c.y, g.y, end.y);
+        }
+        if c.z != home.z {
+            t *= plane_between(cp[2], c.z, g.z, end.z);
+        }
+    }
+    return t;
+}
+
 fn taps(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Taps {
     let res = f32(params.grid.resolution);
     let g = clamp((q - params.grid.origin) / params.grid.cell_size, vec3<f32>(0.0), vec3<f32>(res));
@@ -125,15 +178,43 @@ fn taps(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Taps {
     let w_hi = wxy * f.z;
     let b_lo = d_lo <= vec4<f32>(0.0);
     let b_hi = d_hi <= vec4<f32>(0.0);
-    let kept_lo = select(w_lo, vec4<f32>(0.0), b_lo);
-    let kept_hi = select(w_hi, vec4<f32>(0.0), b_hi);
-    let total = dot(kept_lo + kept_hi, vec4<f32>(1.0));
+    let unseen_lo = select(w_lo, vec4<f32>(0.0), b_lo);
+    let unseen_hi = select(w_hi, vec4<f32>(0.0), b_hi);
+    var kept_lo = unseen_lo;
+    var kept_hi = unseen_hi;
     // No cell in front (a surface on the volume's face, facing out of it): nothing.
     if all(b_lo) && all(b_hi) {
         out.loads = true;
         return out;
     }
-    if total <= 0.0 || total >= 1.0 - 1e-6 {
+    var hidden = false;
+    if SURFACES {
+        let home = clamp(floor(g), vec3<f32>(0.0), top);
+        let hp = cell_planes(home);
+        for (var corner = 0u; corner < 8u; corner++) {
+            let c = lo + vec3<f32>(vec3<u32>(corner & 1u, (corner >> 1u) & 1u, corner >> 2u)) * dl;
+            if corner < 4u {
+                if kept_lo[corner] > 0.0 {
+                    let t = surfaces_between(home, hp, c, g);
+                    hidden = hidden || t < 1.0;
+                    kept_lo[corner] *= t;
+                }
+            } else if kept_hi[corner - 4u] > 0.0 {
+                let t = surfaces_between(home, hp, c, g);
+                hidden = hidden || t < 1.0;
+                kept_hi[corner - 4u] *= t;
+            }
+        }
+    }
+    var total = dot(kept_lo + kept_hi, vec4<f32>(1.0));
+    // Every cell in front hidden: the weights without the surfaces.
+    if total <= 0.0 && hidden {
+        kept_lo = unseen_lo;
+        kept_hi = unseen_hi;
+        total = dot(kept_lo + kept_hi, vec4<f32>(1.0));
+        hidden = false;
+    }
+    if total <= 0.0 || (total >= 1.0 - 1e-6 && !hidden) {
         return out;
     }
     out.loads = true;

@@ -14,6 +14,10 @@ pub(crate) const TRANSMITTANCE_PER_CELL: u64 = 15;
 const INJECT_BLOCK: u32 = 4;
 /// f32 per light-volume cell in the face-albedo buffer: 3 faces x rgb(a).
 pub(crate) const FACE_ALBEDO_PER_CELL: u64 = 12;
+/// i32 per source and light-volume cell of the surface sums (`W_a`, `M_a` for three axes).
+const SURFACE_SUMS: u64 = 6;
+/// u32 per light-volume cell in the surfaces buffer: per axis pack2x16unorm(plane, coverage).
+pub(crate) const SURFACES_PER_CELL: u64 = 3;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -26,7 +30,7 @@ pub(crate) struct GeometryInjectUniforms {
     pub downsample: u32,
     pub albedo_scale: [f32; 4],
     pub units_per_cell_area: f32,
-    pub _pad1: u32,
+    pub surfaces_offset: u32,
     pub _pad2: u32,
     pub _pad3: u32,
 }
@@ -38,7 +42,7 @@ pub(crate) struct GeometryResolveUniforms {
     pub source_count: u32,
     pub albedo_offset: u32,
     pub cell_areas_per_unit: f32,
-    pub _pad2: u32,
+    pub surfaces_offset: u32,
 }
 
 /// A depth buffer whose texels become blocking surfels.
@@ -137,6 +141,7 @@ impl Geometry {
                 util::storage(10, false),
                 util::params(11),
                 util::storage(12, false),
+                util::storage(13, false),
             ],
         );
         let constants = [
@@ -179,13 +184,24 @@ impl Geometry {
         COEFFICIENTS * (resolution as u64 + 1).pow(3) * sources as u64
     }
 
-    /// Bytes of the geometry volume for `sources` depth buffers and its albedo volume.
+    /// i32 before the first source's surface sums: the blocking and the albedo volume.
+    fn surfaces_offset(resolution: u32, sources: usize) -> u64 {
+        Self::albedo_offset(resolution, sources) + 4 * (resolution as u64 + 1).pow(3)
+    }
+
+    /// Bytes of the geometry volume for `sources` depth buffers: their blocking, the albedo
+    /// volume, their surface sums.
     pub fn volume_bytes(resolution: u32, sources: usize) -> u64 {
-        4 * (Self::albedo_offset(resolution, sources) + 4 * (resolution as u64 + 1).pow(3))
+        4 * (Self::surfaces_offset(resolution, sources) + SURFACE_SUMS * (resolution as u64).pow(3) * sources as u64)
+    }
+
+    /// Bytes of the surfaces buffer the resolve writes (`SURFACES_PER_CELL` u32 per cell).
+    pub fn surfaces_bytes(resolution: u32) -> u64 {
+        4 * SURFACES_PER_CELL * (resolution as u64).pow(3)
     }
 
     /// `sources`, in the order of their frames in [`Geometry::prepare`]. The resolve writes
-    /// `transmittance`, `face_albedo` and `bin_transmittance` (the sweep bins').
+    /// `transmittance`, `face_albedo`, `bin_transmittance` (the sweep bins') and `surfaces`.
     pub fn bind(
         &self,
         device: &wgpu::Device,
@@ -193,6 +209,7 @@ impl Geometry {
         transmittance: &wgpu::Buffer,
         face_albedo: &wgpu::Buffer,
         bin_transmittance: &wgpu::Buffer,
+        surfaces: &wgpu::Buffer,
     ) -> GeometryBinding {
         let volume = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("lpv.geometry.volume"),
@@ -242,6 +259,7 @@ impl Geometry {
                 (10, face_albedo.as_entire_binding()),
                 (11, self.bin_bases.as_entire_binding()),
                 (12, bin_transmittance.as_entire_binding()),
+                (13, surfaces.as_entire_binding()),
             ],
         );
         let texels: Vec<u64> = sizes.iter().map(|&(w, h)| w as u64 * h as u64).collect();
@@ -259,6 +277,8 @@ impl Geometry {
     ) {
         let per_source = (self.resolution + 1).pow(3);
         let albedo_offset = Self::albedo_offset(self.resolution, binding.sources.len()) as u32;
+        let surfaces_offset = Self::surfaces_offset(self.resolution, binding.sources.len()) as u32;
+        let sums_per_source = (SURFACE_SUMS * (self.resolution as u64).pow(3)) as u32;
         for (i, (src, (m, albedo))) in binding.sources.iter().zip(frames).enumerate() {
             let (albedo_mode, albedo_scale) = match *albedo {
                 AlbedoFrom::Texel => (1, [1.0; 4]),
@@ -274,7 +294,7 @@ impl Geometry {
                 downsample: src.downsample,
                 albedo_scale,
                 units_per_cell_area: (1.0 / binding.unit) as f32,
-                _pad1: 0,
+                surfaces_offset: surfaces_offset + i as u32 * sums_per_source,
                 _pad2: 0,
                 _pad3: 0,
             };
@@ -285,7 +305,7 @@ impl Geometry {
             source_count: binding.sources.len() as u32,
             albedo_offset,
             cell_areas_per_unit: binding.unit as f32,
-            _pad2: 0,
+            surfaces_offset,
         };
         queue.write_buffer(&binding.resolve_params, 0, bytemuck::bytes_of(&u));
     }
@@ -342,7 +362,7 @@ mod tests {
                 ("downsample", offset_of!(GeometryInjectUniforms, downsample)),
                 ("albedo_scale", offset_of!(GeometryInjectUniforms, albedo_scale)),
                 ("units_per_cell_area", offset_of!(GeometryInjectUniforms, units_per_cell_area)),
-                ("_pad1", offset_of!(GeometryInjectUniforms, _pad1)),
+                ("surfaces_offset", offset_of!(GeometryInjectUniforms, surfaces_offset)),
                 ("_pad2", offset_of!(GeometryInjectUniforms, _pad2)),
                 ("_pad3", offset_of!(GeometryInjectUniforms, _pad3)),
             ],
@@ -356,7 +376,7 @@ mod tests {
                 ("source_count", offset_of!(GeometryResolveUniforms, source_count)),
                 ("albedo_offset", offset_of!(GeometryResolveUniforms, albedo_offset)),
                 ("cell_areas_per_unit", offset_of!(GeometryResolveUniforms, cell_areas_per_unit)),
-                ("_pad2", offset_of!(GeometryResolveUniforms, _pad2)),
+                ("surfaces_offset", offset_of!(GeometryResolveUniforms, surfaces_offset)),
             ],
         );
     }

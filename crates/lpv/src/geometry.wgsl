@@ -11,6 +11,11 @@
 // largest source's surfel count so that no sum can overflow: reference::geometry::
 // fixed_point_unit, docs/technique.md), so one atomicAdd per coefficient and the same sums
 // in any order: the volume is the same bits every run.
+// After the albedo volume, per source and light-volume cell (n^3, x fastest), 6 i32: the surfaces
+// in the cell, W_a = sum w n_a^2 for the axes a = x, y, z, then M_a = sum w n_a^2 f_a (f_a the
+// surfel's position within its cell along a); the resolve writes per cell and axis the plane at
+// M_a / W_a and its coverage min(W_a, 1) of the source with the largest W_a
+// (reference::geometry::cell_surface_sums, resolve_cell_surfaces).
 
 const SQRT_3: f32 = 1.7320508075688772;
 
@@ -48,7 +53,8 @@ struct GeometryInjectParams {
     albedo_scale: vec4<f32>,
     // Fixed-point units per cell cross-section, 2^k.
     units_per_cell_area: f32,
-    _pad1: u32,
+    // First i32 of this source's surface sums: albedo_offset + 4 (n + 1)^3 + source index * 6 n^3.
+    surfaces_offset: u32,
     _pad2: u32,
     _pad3: u32,
 }
@@ -59,7 +65,8 @@ struct GeometryResolveParams {
     albedo_offset: u32,
     // Cell cross-sections per fixed-point unit, 2^-k.
     cell_areas_per_unit: f32,
-    _pad2: u32,
+    // First i32 of the first source's surface sums (6 n^3 per source).
+    surfaces_offset: u32,
 }
 
 @group(0) @binding(0) var<storage, read> inject_params: GeometryInjectParams;
@@ -79,6 +86,9 @@ struct GeometryResolveParams {
 // the four bins' directions w, one vec4 each, then their 1 / (4 |w.a|); computed on the CPU.
 @group(0) @binding(11) var<storage, read> bin_bases: array<vec4<f32>, 189>;
 @group(0) @binding(12) var<storage, read_write> bin_transmittance: array<u32>;
+// [light cell][axis]: pack2x16unorm(plane's position within the cell, coverage); what lpv.apply
+// reads with Settings::lookup_surfaces.
+@group(0) @binding(13) var<storage, read_write> surfaces: array<u32>;
 
 // Rounded to the nearest unit; the conversion saturates, though the range leaves room for the
 // largest sum a cell can collect (docs/technique.md).
@@ -103,11 +113,19 @@ fn geometry_index(k: vec3<u32>, res: u32) -> u32 {
 const BLOCK: u32 = 4u;
 
 // One surfel: its geometry cell (x < 0: none), blocking (Sh6 times w = area / h^2, at most
-// SATURATING_WEIGHT) and albedo sums (albedo w, w; zero where unknown).
+// SATURATING_WEIGHT) and albedo sums (albedo w, w; zero where unknown); its light-volume cell
+// (x < 0: outside the light volume) and surface sums (w n_a^2, w n_a^2 f_a).
 struct SurfelSums {
     cell: vec3<i32>,
     b: Sh6,
     albedo: vec4<f32>,
+    light_cell: vec3<i32>,
+    w: vec3<f32>,
+    m: vec3<f32>,
+}
+
+fn no_surfel() -> SurfelSums {
+    return SurfelSums(vec3<i32>(-1), Sh6(vec4<f32>(0.0), vec4<f32>(0.0)), vec4<f32>(0.0), vec3<i32>(-1), vec3<f32>(0.0), vec3<f32>(0.0));
 }
 
 // reference::geometry::SATURATING_WEIGHT: from this weight on one cell makes every face around
@@ -118,7 +136,7 @@ const SATURATING_WEIGHT: f32 = 21.333333333333332;
 // centre (rounded down and right) with the block's footprint (reference::geometry::
 // surfel_block, surfel_from_block).
 fn surfel_sums(block: vec2<u32>, size: vec2<u32>) -> SurfelSums {
-    let none = SurfelSums(vec3<i32>(-1), Sh6(vec4<f32>(0.0), vec4<f32>(0.0)), vec4<f32>(0.0));
+    let none = no_surfel();
     let f = inject_params.downsample;
     let extent = min(vec2<u32>(f), size - block * f);
     let xy = block * f + extent / 2u;
@@ -169,7 +187,15 @@ fn surfel_sums(block: vec2<u32>, size: vec2<u32>) -> SurfelSums {
             albedo = vec4<f32>(rho * weight, weight);
         }
     }
-    return SurfelSums(k, Sh6(b.a * weight, b.b * weight), albedo);
+    // The light-volume cell and the surface sums (reference::geometry::cell_surface_sums).
+    let gl = (p - g.origin) / g.cell_size;
+    let lc = floor(gl);
+    var light_cell = vec3<i32>(lc);
+    if any(lc < vec3<f32>(0.0)) || any(lc >= vec3<f32>(f32(g.resolution))) {
+        light_cell = vec3<i32>(-1);
+    }
+    let wn = weight * n * n;
+    return SurfelSums(k, Sh6(b.a * weight, b.b * weight), albedo, light_cell, wn, wn * (gl - lc));
 }
 
 fn flush(s: SurfelSums) {
@@ -190,6 +216,16 @@ fn flush(s: SurfelSums) {
     add_fixed(o + 1u, s.albedo.y);
     add_fixed(o + 2u, s.albedo.z);
     add_fixed(o + 3u, s.albedo.w);
+    if s.light_cell.x >= 0 {
+        let n = inject_params.grid.resolution;
+        let l = inject_params.surfaces_offset + geometry_index(vec3<u32>(s.light_cell), n) * 6u;
+        add_fixed(l, s.w.x);
+        add_fixed(l + 1u, s.w.y);
+        add_fixed(l + 2u, s.w.z);
+        add_fixed(l + 3u, s.m.x);
+        add_fixed(l + 4u, s.m.y);
+        add_fixed(l + 5u, s.m.z);
+    }
 }
 
 @compute @workgroup_size(8, 8, 1)
@@ -201,7 +237,7 @@ fn inject(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(origin >= surfels) {
         return;
     }
-    var run = SurfelSums(vec3<i32>(-1), Sh6(vec4<f32>(0.0), vec4<f32>(0.0)), vec4<f32>(0.0));
+    var run = no_surfel();
     for (var dy = 0u; dy < BLOCK; dy++) {
         for (var dx = 0u; dx < BLOCK; dx++) {
             let b = origin + vec2<u32>(dx, dy);
@@ -212,10 +248,12 @@ fn inject(@builtin(global_invocation_id) id: vec3<u32>) {
             if s.cell.x < 0 {
                 continue;
             }
-            if all(s.cell == run.cell) {
+            if all(s.cell == run.cell) && all(s.light_cell == run.light_cell) {
                 run.b.a += s.b.a;
                 run.b.b += s.b.b;
                 run.albedo += s.albedo;
+                run.w += s.w;
+                run.m += s.m;
             } else {
                 flush(run);
                 run = s;
@@ -391,6 +429,27 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
     face_albedo[face_index(g, vec3<i32>(id)) * 3u + axis] = vec4<f32>(rgb, 0.0);
 }
 
+// The surfaces of light cell id (reference::geometry::resolve_cell_surfaces): per axis the
+// source with the largest W_a, its plane M_a / W_a and coverage min(W_a, 1).
+fn resolve_surfaces(id: vec3<u32>) {
+    let n = resolve_params.grid.resolution;
+    let cell = geometry_index(id, n);
+    let u = resolve_params.cell_areas_per_unit;
+    var best = vec3<f32>(0.0);
+    var plane = vec3<f32>(0.0);
+    for (var s = 0u; s < resolve_params.source_count; s++) {
+        let o = resolve_params.surfaces_offset + (s * n * n * n + cell) * 6u;
+        let w = vec3<f32>(vec3<i32>(blocking[o], blocking[o + 1u], blocking[o + 2u])) * u;
+        let m = vec3<f32>(vec3<i32>(blocking[o + 3u], blocking[o + 4u], blocking[o + 5u])) * u;
+        let better = w > best;
+        plane = select(plane, clamp(m / max(w, vec3<f32>(1e-30)), vec3<f32>(0.0), vec3<f32>(1.0)), better);
+        best = select(best, w, better);
+    }
+    for (var axis = 0u; axis < 3u; axis++) {
+        surfaces[cell * 3u + axis] = pack2x16unorm(vec2<f32>(plane[axis], min(best[axis], 1.0)));
+    }
+}
+
 @compute @workgroup_size(4, 4, 4)
 fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
     // Cells 0 to n: a cell at n along an axis holds only the face normal to it, the volume's
@@ -399,6 +458,9 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let holds = held_faces(id);
+    if all(id < vec3<u32>(resolve_params.grid.resolution)) {
+        resolve_surfaces(id);
+    }
     for (var axis = 0u; axis < 3u; axis++) {
         if holds[axis] {
             resolve_face(id, axis);

@@ -81,8 +81,11 @@ pub struct Settings {
     /// Shift of each VPL towards the light that lit it, in cells (N.6.2): a lit surface faces
     /// the light, so this too moves the VPL to the lit side of a thin wall, and further for
     /// surfaces seen at grazing angles, whose normal shift alone leaves the VPL close to the
-    /// wall. Higher: less light behind thin walls, VPLs further from their surfaces. Default
-    /// 0.5 (measured: the largest single cut of the cornell_sun error; 0.75 and 1 no better).
+    /// wall. Higher: less light behind thin walls, VPLs further from their surfaces, and the
+    /// light of two lit surfaces moved out of the cells of the corner where they meet. Default
+    /// 0.5, a measured constant: with [`Settings::lookup_surfaces`] 0 draws the picture better on
+    /// seven of eight scenes but flickers more while an unsnapped volume moves or the sun turns
+    /// (docs/results.md, "The surfaces in the cells").
     pub light_shift_cells: f32,
     /// How flux moves between cells: the paper's six directions (default: measured better on
     /// every figure of docs/results.md) or the five faces of Kaplanyan and Dachsbacher 2010
@@ -148,6 +151,16 @@ pub struct Settings {
     /// fell to 0.55x to 0.7x where the floor crossed the middle of its cells, docs/technique.md
     /// section 5). On by default; off in [`Preset::Paper`] (the paper's plain trilinear lookup).
     pub lookup_in_front: bool,
+    /// With [`Settings::lookup_in_front`] and the geometry volume: each cell the lookup reads is
+    /// weighed by the transmittance of the surfaces between the lookup point and the cell's
+    /// centre, as the geometry volume's surfels place them within their cells (per cell and
+    /// axis a plane at their mean position and its coverage; docs/technique.md 5, "The
+    /// surfaces between a point and the cells it reads"). A floor within half a cell of a wall
+    /// otherwise reads the cells behind the wall, which hold none of the wall's light or the
+    /// light of the other side (the foot of a lit wall read 0.02 to 0.32 of `pi L` by where the
+    /// corner lay in its cell, 0.32 to 0.38 with it; exact 0.50). On by default; off in
+    /// [`Preset::Paper`].
+    pub lookup_surfaces: bool,
     /// What `lpv.apply` reads a surface's irradiance from ([`LookupBasis`]). Default
     /// [`LookupBasis::Axes`] with the sweep; [`LookupBasis::Sh`] in [`Preset::Paper`] (the only
     /// one the propagation has).
@@ -275,6 +288,7 @@ impl Settings {
             temporal_window: 0,
             lookup_offset_cells: 0.0,
             lookup_in_front: false,
+            lookup_surfaces: false,
             lookup_basis: LookupBasis::Sh,
             cascades: 1,
             cascade_blend_cells: 2.0,
@@ -290,6 +304,7 @@ impl Settings {
                 temporal_window: 10,
                 lookup_offset_cells: 0.5,
                 lookup_in_front: true,
+                lookup_surfaces: true,
                 lookup_basis: LookupBasis::Axes,
                 ..paper
             },
@@ -574,6 +589,10 @@ pub struct Lpv {
     /// `[cell][axis]` rgba f32 over `(n + 1)^3` cells, written by `lpv.geometry_resolve`, read
     /// by `lpv.propagate`.
     face_albedo: wgpu::Buffer,
+    /// `[cell][axis]` pack2x16unorm(plane, coverage) over `n^3` cells: the surfaces in the
+    /// cells, written by `lpv.geometry_resolve`, read by `lpv.apply` with
+    /// [`Settings::lookup_surfaces`] (zero without the geometry volume).
+    surfaces: wgpu::Buffer,
     apply: apply::Apply,
     /// Ping-pong propagation buffers (`a` also receives injection) and the accumulation.
     a: wgpu::Buffer,
@@ -810,6 +829,12 @@ impl Lpv {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let surfaces = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lpv.geometry.surfaces"),
+            size: geometry::Geometry::surfaces_bytes(n),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let faces = Faces { bins: &bin_transmittance, transmittance: &transmittance, albedo: &face_albedo };
         let transport = TransportPass::new(device, settings, (&a, &accum, &volume_views), &faces);
         let ring = ring.then(|| {
@@ -828,6 +853,7 @@ impl Lpv {
                 in_front: settings.lookup_in_front,
                 cascaded: settings.cascades > 1,
                 axes: settings.lookup_basis == LookupBasis::Axes,
+                surfaces: settings.lookup_surfaces && settings.geometry_volume,
             },
         );
         // Sides rsm_size >> k down to one VPL: injection_resolution >> k >= 1.
@@ -841,6 +867,7 @@ impl Lpv {
             bin_transmittance,
             transmittance,
             face_albedo,
+            surfaces,
             apply,
             a,
             accum,
@@ -910,6 +937,7 @@ impl Lpv {
                 label: "lpv.geometry.face_albedo",
                 bytes: face_buffer_bytes(n, geometry::FACE_ALBEDO_PER_CELL),
             },
+            Allocation::Buffer { label: "lpv.geometry.surfaces", bytes: geometry::Geometry::surfaces_bytes(n) },
             Allocation::Texture3d { label: "lpv.volume.r/g/b/luminance", side: n },
             Allocation::Texture2d { label: "lpv.indirect", width, height },
             Allocation::Texture2d { label: "lpv.vpl", width: rsm_size, height: rsm_size },
@@ -1143,7 +1171,14 @@ impl Lpv {
                     downsample: self.settings.geometry_camera_downsample,
                 }))
                 .collect();
-            self.geometry.bind(device, &sources, &self.transmittance, &self.face_albedo, &self.bin_transmittance)
+            self.geometry.bind(
+                device,
+                &sources,
+                &self.transmittance,
+                &self.face_albedo,
+                &self.bin_transmittance,
+                &self.surfaces,
+            )
         });
         Ok(LpvBindings {
             rsms: rsms
@@ -1157,6 +1192,7 @@ impl Lpv {
                 &self.volume_views,
                 self.ring.as_ref().map(|r| &r.set.views),
                 finer,
+                &self.surfaces,
             ),
             geometry,
             texels: cost::InputTexels::of(rsms, gbuffer),
@@ -1396,6 +1432,14 @@ impl Lpv {
     /// its irradiance by axis, `[slot][cell]` rgb(a) f32 (see [`Lpv::axis_irradiance_texture`]).
     pub fn accumulation_buffer(&self) -> &wgpu::Buffer {
         &self.accum
+    }
+
+    /// The surfaces in the cells that `lpv.geometry_resolve` writes and `lpv.apply` reads with
+    /// [`Settings::lookup_surfaces`]: `[cell][axis]` u32, `pack2x16unorm(plane, coverage)`
+    /// ([`reference::geometry::resolve_cell_surfaces`]). Writable (`COPY_DST`) so that a caller
+    /// can light a G-buffer through its own.
+    pub fn surfaces_buffer(&self) -> &wgpu::Buffer {
+        &self.surfaces
     }
 
     /// The face transmittance `lpv.geometry_resolve` writes: `[cell][axis][5]` f32, the face on

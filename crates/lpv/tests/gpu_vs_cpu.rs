@@ -392,6 +392,24 @@ fn placement_n(n: u32) -> GridPlacement {
     GridPlacement { resolution: n, ..placement() }
 }
 
+/// The surfaces buffer `lpv.geometry_resolve` wrote, unpacked (unorm16 pairs).
+fn read_surfaces(ctx: &GpuContext, lpv: &Lpv, resolution: u32) -> reference::geometry::CellSurfaces {
+    let words: Vec<u32> = bytemuck::pod_collect_to_vec(&ctx.read_buffer(lpv.surfaces_buffer()).unwrap());
+    read_surfaces_from(&words, resolution)
+}
+
+/// The surfaces buffer's words unpacked: per cell and axis `pack2x16unorm(plane, coverage)`.
+fn read_surfaces_from(words: &[u32], resolution: u32) -> reference::geometry::CellSurfaces {
+    let mut out = reference::geometry::CellSurfaces::empty(resolution);
+    for (c, cell) in out.cells.iter_mut().enumerate() {
+        for (axis, slot) in cell.iter_mut().enumerate() {
+            let w = words[c * 3 + axis];
+            *slot = [(w & 0xffff) as f64 / 65535.0, (w >> 16) as f64 / 65535.0];
+        }
+    }
+    out
+}
+
 fn upload_grid(ctx: &GpuContext, lpv: &Lpv, g: &ShGrid) {
     upload_grid_to(ctx, lpv.injection_buffer(), g);
 }
@@ -560,23 +578,23 @@ fn resolved_volume_is_the_same_at_1_cm_and_10_m_cells() {
 
 #[test]
 fn application_matches_cpu() {
-    application_matches_cpu_with(false, 11, 0.0, false, false);
-    application_matches_cpu_with(false, 13, 0.5, false, false);
+    application_matches_cpu_with(false, 11, 0.0, false, false, false);
+    application_matches_cpu_with(false, 13, 0.5, false, false, false);
 }
 
 /// The dampening's factor is a ratio of three lookups, each off by up to the hardware's
 /// trilinear weight rounding; where it is below one the tolerance adds 5 % of the radiance.
 #[test]
 fn damped_application_matches_cpu() {
-    application_matches_cpu_with(true, 12, 0.5, false, false);
+    application_matches_cpu_with(true, 12, 0.5, false, false, false);
 }
 
 /// The lookup over the cells in front of each surface's plane (`Settings::lookup_in_front`),
 /// with and without the dampening, against `reference::sample_in_front`.
 #[test]
 fn in_front_application_matches_cpu() {
-    application_matches_cpu_with(false, 14, 0.5, true, false);
-    application_matches_cpu_with(true, 15, 0.5, true, false);
+    application_matches_cpu_with(false, 14, 0.5, true, false, false);
+    application_matches_cpu_with(true, 15, 0.5, true, false, false);
 }
 
 /// Whether a lookup at `q` for the surface at `p` with normal `n` has a cell centre within
@@ -597,13 +615,72 @@ fn near_tie(grid: &GridPlacement, q: DVec3, p: DVec3, n: DVec3) -> bool {
 /// cells in front, with the dampening too, against `reference::indirect_radiance_by_axis`.
 #[test]
 fn axis_application_matches_cpu() {
-    application_matches_cpu_with(false, 16, 0.5, true, true);
-    application_matches_cpu_with(false, 17, 0.0, false, true);
-    application_matches_cpu_with(true, 18, 0.5, true, true);
+    application_matches_cpu_with(false, 16, 0.5, true, true, false);
+    application_matches_cpu_with(false, 17, 0.0, false, true, false);
+    application_matches_cpu_with(true, 18, 0.5, true, true, false);
 }
 
 /// `axes`: the volume is swept (two bins a face side, no jitter) and read by axis.
-fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, in_front: bool, axes: bool) {
+/// The lookup in front with the cells weighed by the surfaces between the lookup point and them
+/// (`Settings::lookup_surfaces`): random planes and coverages uploaded to the surfaces buffer, SH
+/// and by axis, against `reference::indirect_radiance_seen` and `_by_axis_seen`.
+#[test]
+fn application_through_the_cells_surfaces_matches_cpu() {
+    application_matches_cpu_with(false, 19, 0.5, true, false, true);
+    application_matches_cpu_with(false, 20, 0.5, true, true, true);
+}
+
+/// Whether a read at `q` has a surface test within 1e-4 cells of flipping (an end of a tap's
+/// segment near a plane, or the crossing near its cell's bounds), where f32 and f64 may disagree.
+fn surfaces_near_tie(s: &reference::geometry::CellSurfaces, grid: &GridPlacement, q: DVec3) -> bool {
+    let n = grid.resolution as i32;
+    let g = grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(n as f64));
+    let i0 = (g - DVec3::splat(0.5)).floor();
+    let top = IVec3::splat(n - 1);
+    let home = IVec3::new(g.x.floor() as i32, g.y.floor() as i32, g.z.floor() as i32).clamp(IVec3::ZERO, top);
+    (0..8).any(|corner| {
+        let o = IVec3::new(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+        let c = (IVec3::new(i0.x as i32, i0.y as i32, i0.z as i32) + o).clamp(IVec3::ZERO, top);
+        let to = c.as_dvec3() + DVec3::splat(0.5);
+        (0..8).any(|pick| {
+            let k = IVec3::new(
+                if pick & 1 == 0 { home.x } else { c.x },
+                if pick & 2 == 0 { home.y } else { c.y },
+                if pick & 4 == 0 { home.z } else { c.z },
+            );
+            let lo = k.as_dvec3();
+            s.at(k).iter().enumerate().any(|(axis, &[offset, coverage])| {
+                if coverage <= 0.0 {
+                    return false;
+                }
+                let x = lo[axis] + offset;
+                let (a, b) = (g[axis] - x, to[axis] - x);
+                if a.abs() < 1e-4 || b.abs() < 1e-4 {
+                    return true;
+                }
+                if a * b > 0.0 {
+                    return false;
+                }
+                let hit = g + (to - g) * ((x - g[axis]) / (to[axis] - g[axis]));
+                (0..3)
+                    .filter(|&b| b != axis)
+                    .any(|b| (hit[b] - lo[b]).abs() < 1e-4 || (hit[b] - lo[b] - 1.0).abs() < 1e-4)
+            })
+        })
+    })
+}
+
+/// `surfaces`: with the geometry volume and `Settings::lookup_surfaces`, random surfaces in the
+/// cells uploaded (the geometry passes are not run: their own test is
+/// `geometry_volume_and_transmittance_match_cpu`).
+fn application_matches_cpu_with(
+    dampening: bool,
+    seed: u64,
+    lookup_offset: f32,
+    in_front: bool,
+    axes: bool,
+    surfaces: bool,
+) {
     let ctx = gpu();
     let mut rng = Rand::seed_from_u64(seed);
     let n = 8;
@@ -668,6 +745,8 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, 
         dampening,
         lookup_offset_cells: lookup_offset,
         lookup_in_front: in_front,
+        geometry_volume: surfaces,
+        lookup_surfaces: surfaces,
         ..Settings::preset(Preset::Paper)
     };
     let settings = if axes {
@@ -688,6 +767,20 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, 
         .unwrap();
     lpv.prepare(&ctx.queue, &bindings, &FrameParams { placement: grid, rsms: &[], world_from_clip }).unwrap();
     upload_grid(&ctx, &lpv, &random_volume(&mut rng, n));
+    // Random planes in half of the cells' axes, a fifth of them opaque.
+    let cells = surfaces.then(|| {
+        let words: Vec<u32> = (0..n.pow(3) * 3)
+            .map(|_| {
+                if !rng.random_bool(0.5) {
+                    return 0;
+                }
+                let coverage = if rng.random_bool(0.2) { 65535 } else { rng.random_range(1..65535u32) };
+                rng.random_range(0..65536u32) | coverage << 16
+            })
+            .collect();
+        ctx.queue.write_buffer(lpv.surfaces_buffer(), 0, bytemuck::cast_slice(&words));
+        read_surfaces_from(&words, n)
+    });
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     lpv.encode_propagation(&mut enc, None);
     lpv.encode_apply(&mut enc, &bindings, None);
@@ -697,7 +790,7 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, 
     let vol = read_volume(&ctx, &lpv);
     let by_axis = axes.then(|| read_axes(&ctx, &lpv));
     let got = ctx.read_texture_f32(lpv.indirect_texture()).unwrap();
-    let (mut lit, mut damped, mut ties) = (0, 0, 0);
+    let (mut lit, mut damped, mut ties, mut hidden) = (0, 0, 0, 0);
     for y in 0..h {
         for x in 0..w {
             let i = (y * w + x) as usize;
@@ -721,16 +814,24 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, 
                 ties += 1;
                 continue;
             }
-            let (want, spread) = match &by_axis {
-                None => (
-                    reference::indirect_radiance_with(&vol, &grid, surface, nrm, alb, settings.lookup_rule()),
-                    corner_spread(&vol, &grid, p, nrm, alb),
-                ),
-                Some(a) => (
-                    reference::indirect_radiance_by_axis(&vol, a, &grid, surface, nrm, alb, settings.lookup_rule()),
-                    axes_corner_spread(a, &grid, p, nrm, alb),
-                ),
+            if cells.as_ref().is_some_and(|c| surfaces_near_tie(c, &grid, p)) {
+                ties += 1;
+                continue;
+            }
+            let rule = settings.lookup_rule();
+            // The reference's lookup, through `surfaces` or not.
+            let cpu = |surfaces: Option<&reference::geometry::CellSurfaces>| match &by_axis {
+                None => reference::indirect_radiance_seen(&vol, &grid, surface, nrm, alb, rule, surfaces),
+                Some(a) => reference::indirect_radiance_by_axis_seen(&vol, a, &grid, surface, nrm, alb, rule, surfaces),
             };
+            let want = cpu(cells.as_ref());
+            let spread = match &by_axis {
+                None => corner_spread(&vol, &grid, p, nrm, alb),
+                Some(a) => axes_corner_spread(a, &grid, p, nrm, alb),
+            };
+            if cells.is_some() {
+                hidden += ((cpu(None) - want).abs().max_element() > 1e-3 * want.abs().max_element()) as usize;
+            }
             let factor = if dampening { reference::dampening_factor(&vol, &grid, p, nrm) } else { 1.0 };
             let mut tol = spread / 16.0 + want.abs() * 1e-4 + DVec3::splat(1e-6);
             if factor < 1.0 {
@@ -744,7 +845,10 @@ fn application_matches_cpu_with(dampening: bool, seed: u64, lookup_offset: f32, 
         }
     }
     assert!(lit > count / 4, "only {lit} lit pixels: the test checks too little");
-    assert!(ties < 4, "{ties} pixels within 1e-4 cells of a tie");
+    assert!(ties < 4 + 4 * surfaces as usize, "{ties} pixels within 1e-4 cells of a tie");
+    if surfaces {
+        assert!(hidden > lit / 4, "only {hidden} of {lit} pixels read through a surface: the test checks too little");
+    }
     if dampening {
         assert!(damped > lit / 10, "only {damped} of {lit} pixels damped: the test checks too little");
     }
@@ -776,8 +880,8 @@ fn settings_out_of_range_are_errors() {
 
 /// Random surfels in two depth buffers (an orthographic RSM and a perspective G-buffer), each
 /// with `(depth, normal)` per texel, read `downsample` texels at a time (the surfel of a block is
-/// its centre texel's); blocks whose surfel lies within 1e-3 cells of a geometry cell boundary
-/// are left empty (f32 and f64 could disagree about the cell).
+/// its centre texel's); blocks whose surfel lies within 1e-3 cells of a geometry or light cell
+/// boundary are left empty (f32 and f64 could disagree about the cell).
 struct SurfelImage {
     size: (u32, u32),
     world_from_clip: Mat4,
@@ -855,8 +959,10 @@ fn surfel_image(
             else {
                 continue;
             };
+            // Near a geometry cell's boundary, or a light cell's (the surface sums').
             let g = grid.grid_from_world(s.position) + DVec3::splat(0.5);
-            if (g - g.round()).abs().min_element() < 1e-3 {
+            let l = g - DVec3::splat(0.5);
+            if (g - g.round()).abs().min_element() < 1e-3 || (l - l.round()).abs().min_element() < 1e-3 {
                 depth[i] = 1.0;
                 continue;
             }
@@ -984,8 +1090,10 @@ fn geometry_volume_matches_cpu_with(seed: u64, camera: (u32, u32), downsample: u
             }
         }
     }
-    // The two sources' blocking, then the albedo volume, (sum albedo A, sum A) per cell.
-    assert_eq!(got.len(), 2 * cells * 6 + cells * 4);
+    // The two sources' blocking, then the albedo volume, (sum albedo A, sum A) per cell, then
+    // the two sources' surface sums per light cell.
+    let light_cells = (grid.resolution as usize).pow(3);
+    assert_eq!(got.len(), 2 * cells * 6 + cells * 4 + 2 * light_cells * 6);
     let max_a = want.albedo.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
     for (c, w) in want.albedo.iter().enumerate() {
         let quantisation = 0.5 * (adds[0][c] + adds[1][c]) as f64 * unit;
@@ -1021,6 +1129,58 @@ fn geometry_volume_matches_cpu_with(seed: u64, camera: (u32, u32), downsample: u
     for (c, a) in read.albedo.iter_mut().enumerate() {
         for (k, v) in a.iter_mut().enumerate() {
             *v = got[2 * cells * 6 + c * 4 + k] as f64 * unit;
+        }
+    }
+
+    // The surface sums, per source, light cell and axis (W_a, M_a), and their resolve from the
+    // sums as read back.
+    let want_s = reference::geometry::cell_surface_sums(&scene.surfels, &grid);
+    let mut light_adds = vec![vec![0u32; light_cells]; 2];
+    for (s, surfels) in scene.surfels.iter().enumerate() {
+        for surfel in surfels {
+            let c = grid.grid_from_world(surfel.position).floor();
+            if c.min_element() >= 0.0 && c.max_element() < grid.resolution as f64 {
+                let n = grid.resolution as usize;
+                light_adds[s][c.x as usize + n * (c.y as usize + n * c.z as usize)] += 1;
+            }
+        }
+    }
+    let base = 2 * cells * 6 + cells * 4;
+    let max_s = want_s.iter().flatten().flatten().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut read_s = want_s.clone();
+    let mut faced = 0;
+    for (s, src) in want_s.iter().enumerate() {
+        for (c, axes) in src.iter().enumerate() {
+            let quantisation = 0.5 * light_adds[s][c] as f64 * unit;
+            for (axis, wm) in axes.iter().enumerate() {
+                for (k, want) in wm.iter().enumerate() {
+                    let g = got[base + (s * light_cells + c) * 6 + 3 * k + axis] as f64 * unit;
+                    read_s[s][c][axis][k] = g;
+                    assert!(
+                        (g - want).abs() <= 1e-4 * want.abs() + 1e-5 * max_s + quantisation,
+                        "surface sums source {s} cell {c} axis {axis} {}: GPU {g} CPU {want}",
+                        ["W", "M"][k]
+                    );
+                }
+                faced += (wm[0] > 0.0) as usize;
+            }
+        }
+    }
+    assert!(faced > light_cells, "only {faced} cell axes with a surface: the test checks too little");
+    let want_planes = reference::geometry::resolve_cell_surfaces(&read_s, grid.resolution);
+    let got_planes = read_surfaces(ctx, &scene.lpv, grid.resolution);
+    for (c, (g, w)) in got_planes.cells.iter().zip(&want_planes.cells).enumerate() {
+        for axis in 0..3 {
+            // unorm16: half a step, 7.6e-6, and the f32 ratio.
+            for k in 0..2 {
+                assert!(
+                    (g[axis][k] - w[axis][k]).abs() < 2e-5,
+                    "surfaces cell {c} axis {axis} {}: GPU {} CPU {}",
+                    ["plane", "coverage"][k],
+                    g[axis][k],
+                    w[axis][k]
+                );
+            }
         }
     }
 

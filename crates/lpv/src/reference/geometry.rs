@@ -231,6 +231,124 @@ pub fn inject_geometry(sources: &[Vec<Surfel>], grid: &GridPlacement, model: Occ
     gv
 }
 
+/// The surfaces in each light-volume cell, as the lookup sees them (docs/technique.md 5, "The
+/// surfaces between a point and the cells it reads"; [`crate::Settings::lookup_surfaces`]): per
+/// cell and axis `a`, the plane normal to `a` at the mean position of the surfels facing along
+/// it, and how much of the cell's cross-section it covers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellSurfaces {
+    /// Cells per axis (the light volume's resolution).
+    pub resolution: u32,
+    /// Per cell (x fastest) and axis: the plane's position within the cell along the axis, in
+    /// `[0, 1]` of a cell, and its coverage in `[0, 1]` (0: no surface faces along the axis).
+    pub cells: Vec<[[f64; 2]; 3]>,
+}
+
+impl CellSurfaces {
+    /// No surface anywhere: the lookup reads as without them.
+    pub fn empty(resolution: u32) -> Self {
+        Self { resolution, cells: vec![[[0.0; 2]; 3]; (resolution as usize).pow(3)] }
+    }
+
+    /// The cell at `c`, which must lie in the volume.
+    pub fn at(&self, c: IVec3) -> &[[f64; 2]; 3] {
+        let n = self.resolution as usize;
+        &self.cells[c.x as usize + n * (c.y as usize + n * c.z as usize)]
+    }
+
+    /// The transmittance of cell `c`'s plane normal to `axis` between the grid points `from`
+    /// and `to` (light-volume cell units): `1 - coverage` where it lies between them (or `to`
+    /// lies on it: a tie counts as beyond, as the lookup's cells in front count a centre on the
+    /// surface as behind), else 1.
+    pub fn plane_between(&self, c: IVec3, axis: usize, from: DVec3, to: DVec3) -> f64 {
+        let [offset, coverage] = self.at(c)[axis];
+        if coverage <= 0.0 {
+            return 1.0;
+        }
+        let x = c[axis] as f64 + offset;
+        let (a, b) = (from[axis] - x, to[axis] - x);
+        if a == 0.0 || a * b > 0.0 {
+            1.0
+        } else {
+            1.0 - coverage
+        }
+    }
+
+    /// The transmittance of the surfaces between the grid point `from`, in cell `home`, and the
+    /// centre of cell `c` (a cell of the same 2 x 2 x 2 block): along each axis the plane of
+    /// `home`, and where `c` lies in the next layer along it, `c`'s too. Where `c` shares
+    /// `home`'s layer along an axis, a plane there is taken to be the surface `home`'s holds
+    /// (a wall through both cells counts once). The planes of the cells a diagonal segment
+    /// passes between are not tested, nor is where within its cell a plane is crossed.
+    pub fn between(&self, home: IVec3, c: IVec3, from: DVec3) -> f64 {
+        let to = c.as_dvec3() + DVec3::splat(0.5);
+        let mut t = 1.0;
+        for axis in 0..3 {
+            t *= self.plane_between(home, axis, from, to);
+            if c[axis] != home[axis] {
+                t *= self.plane_between(c, axis, from, to);
+            }
+        }
+        t
+    }
+}
+
+/// Per source, light-volume cell (x fastest) and axis `a`: `[W_a, M_a]`, `W_a = sum w n_a^2` and
+/// `M_a = sum w n_a^2 f_a` over the source's surfels in the cell (`w` the surfel's blocking
+/// weight, [`SATURATING_WEIGHT`] at most; `f_a` its position within the cell along `a`, in
+/// `[0, 1)`): what `lpv.geometry_inject` sums after the albedo volume.
+pub fn cell_surface_sums(sources: &[Vec<Surfel>], grid: &GridPlacement) -> Vec<Vec<[[f64; 2]; 3]>> {
+    let n = grid.resolution as usize;
+    let inv_area = 1.0 / (grid.cell_size as f64).powi(2);
+    sources
+        .iter()
+        .map(|surfels| {
+            let mut sums = vec![[[0.0f64; 2]; 3]; n.pow(3)];
+            for s in surfels {
+                let g = grid.grid_from_world(s.position);
+                let c = g.floor();
+                if c.min_element() < 0.0 || c.max_element() >= n as f64 {
+                    continue;
+                }
+                let i = c.x as usize + n * (c.y as usize + n * c.z as usize);
+                let w = (s.area * inv_area).min(SATURATING_WEIGHT);
+                for axis in 0..3 {
+                    let wa = w * s.normal[axis] * s.normal[axis];
+                    sums[i][axis][0] += wa;
+                    sums[i][axis][1] += wa * (g[axis] - c[axis]);
+                }
+            }
+            sums
+        })
+        .collect()
+}
+
+/// The surfaces of [`cell_surface_sums`]: per cell and axis the source with the largest `W_a`
+/// (the sources see the same surfaces: the largest, as the faces' blocking), whose plane lies at
+/// `M_a / W_a` and covers `min(W_a, 1)` of the cell's cross-section (a surface that fills the
+/// cross-section facing along `a` has `W_a = 1`). What `lpv.geometry_resolve` writes.
+pub fn resolve_cell_surfaces(sums: &[Vec<[[f64; 2]; 3]>], resolution: u32) -> CellSurfaces {
+    let mut out = CellSurfaces::empty(resolution);
+    for (i, cell) in out.cells.iter_mut().enumerate() {
+        for (axis, slot) in cell.iter_mut().enumerate() {
+            let mut best = 0.0;
+            for src in sums {
+                let [w, m] = src[i][axis];
+                if w > best {
+                    best = w;
+                    *slot = [(m / w).clamp(0.0, 1.0), w.min(1.0)];
+                }
+            }
+        }
+    }
+    out
+}
+
+/// [`resolve_cell_surfaces`] of [`cell_surface_sums`].
+pub fn cell_surfaces(sources: &[Vec<Surfel>], grid: &GridPlacement) -> CellSurfaces {
+    resolve_cell_surfaces(&cell_surface_sums(sources, grid), grid.resolution)
+}
+
 /// Directions through the face normal to `axis` for which the transmittance is kept: `0` the
 /// axis itself, `1..=4` tilted half a cell towards `+e1, -e1, +e2, -e2` with
 /// `e1 = e[(axis + 1) % 3]`, `e2 = e[(axis + 2) % 3]`: the directions of the five-face scheme
@@ -499,6 +617,68 @@ mod tests {
 
     fn grid(n: u32) -> GridPlacement {
         GridPlacement { origin: Vec3::ZERO, cell_size: 0.5, resolution: n }
+    }
+
+    /// A wall (normal +x) at `x` m tiling the square `[y0, y0 + side] x [z0, z0 + side]` with
+    /// surfels 1/8 of a cell wide.
+    fn wall_surfels(x: f64, y0: f64, z0: f64, side: f64, h: f64) -> Vec<Surfel> {
+        let k = (side / h * 8.0).round() as usize;
+        let d = side / k as f64;
+        let mut out = Vec::new();
+        for j in 0..k {
+            for i in 0..k {
+                let position = DVec3::new(x, y0 + (i as f64 + 0.5) * d, z0 + (j as f64 + 0.5) * d);
+                out.push(Surfel { position, normal: DVec3::X, area: d * d, albedo: None });
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_wall_is_a_plane_at_its_place_in_the_cell_covering_what_it_fills() {
+        let g = grid(4);
+        // At 0.3 of cell 1 along x; filling cells (1, 0..2, 0..2) wholly, (1, 2, *) by half.
+        let wall = wall_surfels(0.65, 0.0, 0.0, 1.25, 0.5);
+        let s = cell_surfaces(std::slice::from_ref(&wall), &g);
+        let full = s.at(IVec3::new(1, 1, 1));
+        assert!((full[0][0] - 0.3).abs() < 1e-9 && (full[0][1] - 1.0).abs() < 1e-9, "{full:?}");
+        assert_eq!((full[1][1], full[2][1]), (0.0, 0.0), "nothing faces along y or z");
+        let half = s.at(IVec3::new(1, 2, 1))[0];
+        assert!((half[0] - 0.3).abs() < 1e-9 && (half[1] - 0.5).abs() < 1e-9, "{half:?}");
+        assert_eq!(s.at(IVec3::new(0, 1, 1))[0][1], 0.0);
+        // Two sources: per axis the one that sees more of the surface.
+        let part = wall_surfels(0.7, 0.5, 0.5, 0.25, 0.5);
+        let both = cell_surfaces(&[part, wall], &g);
+        assert_eq!(both.at(IVec3::new(1, 1, 1)), full);
+    }
+
+    #[test]
+    fn a_plane_hides_what_lies_beyond_it() {
+        let mut s = CellSurfaces::empty(4);
+        let n = 4;
+        let at = |c: IVec3| c.x as usize + n * (c.y as usize + n * c.z as usize);
+        // Cell (1, 1, 1): a plane normal to x at 0.3 of the cell covering it all; cell (2, 1, 1)
+        // a plane normal to x at its middle covering 0.4, cell (1, 2, 1) one normal to x at
+        // 0.3 covering 1 (the first wall continued).
+        s.cells[at(IVec3::new(1, 1, 1))][0] = [0.3, 1.0];
+        s.cells[at(IVec3::new(2, 1, 1))][0] = [0.5, 0.4];
+        s.cells[at(IVec3::new(1, 2, 1))][0] = [0.3, 1.0];
+        let home = IVec3::new(1, 1, 1);
+        // From beyond the first wall (x = 1.6) to the cells behind it: hidden, the one above
+        // behind it too, through the wall counted once.
+        let from = DVec3::new(1.6, 1.7, 1.5);
+        assert_eq!(s.between(home, IVec3::new(0, 1, 1), from), 0.0);
+        assert_eq!(s.between(home, IVec3::new(0, 2, 1), from), 0.0);
+        // Along the wall, or to the cells on the point's side of it: seen.
+        assert_eq!(s.between(home, IVec3::new(1, 2, 1), from), 1.0);
+        assert_eq!(s.between(home, IVec3::new(1, 1, 2), from), 1.0);
+        // To (2, 1, 1), whose centre lies on its plane: 1 - 0.4.
+        assert!((s.between(home, IVec3::new(2, 1, 1), from) - 0.6).abs() < 1e-12);
+        // The wall's own cell's centre (x = 1.5) lies on the side of x = 1.6: seen; from the
+        // other side (x = 1.2) hidden; from the plane itself, seen.
+        assert_eq!(s.between(home, home, from), 1.0);
+        assert_eq!(s.between(home, home, DVec3::new(1.2, 1.4, 1.5)), 0.0);
+        assert_eq!(s.between(home, IVec3::new(0, 1, 1), DVec3::new(1.3, 1.4, 1.5)), 1.0, "from the plane: seen");
     }
 
     /// A wall of surfels filling the plane `x = x0` across the whole geometry volume (half a

@@ -346,28 +346,53 @@ pub fn sample_trilinear(g: &ShGrid, grid: &GridPlacement, p: DVec3) -> [Sh4; 3] 
 /// [`sample_trilinear_clamped`] and [`sample_in_front`] read, of SH or of irradiance by axis
 /// alike.
 fn read_taps(resolution: u32, grid: &GridPlacement, q: DVec3, front: Option<(DVec3, DVec3)>) -> [(usize, f64); 8] {
+    read_taps_seen(resolution, grid, q, front, None)
+}
+
+/// [`read_taps`] with, in front of the surface, each cell's weight times the transmittance of
+/// the `surfaces` between `q` and the cell's centre ([`geometry::CellSurfaces::between`]), then
+/// renormalised; where every cell in front is hidden so, the weights without it.
+fn read_taps_seen(
+    resolution: u32,
+    grid: &GridPlacement,
+    q: DVec3,
+    front: Option<(DVec3, DVec3)>,
+    surfaces: Option<&geometry::CellSurfaces>,
+) -> [(usize, f64); 8] {
     let gc = grid.grid_from_world(q).clamp(DVec3::ZERO, DVec3::splat(resolution as f64));
     let t = gc - DVec3::splat(0.5);
     let i0 = t.floor();
     let f = t - i0;
+    let top = IVec3::splat(resolution as i32 - 1);
+    let home = IVec3::new(gc.x.floor() as i32, gc.y.floor() as i32, gc.z.floor() as i32).clamp(IVec3::ZERO, top);
     let mut taps = [(0, 0.0); 8];
-    let (mut total, mut any_in_front) = (0.0, false);
+    let mut unseen = [0.0; 8];
+    let (mut total, mut total_unseen, mut any_in_front) = (0.0, 0.0, false);
     for (corner, tap) in taps.iter_mut().enumerate() {
         let o = IVec3::new(corner as i32 & 1, (corner as i32 >> 1) & 1, (corner as i32 >> 2) & 1);
         let w = (if o.x == 1 { f.x } else { 1.0 - f.x })
             * (if o.y == 1 { f.y } else { 1.0 - f.y })
             * (if o.z == 1 { f.z } else { 1.0 - f.z });
-        let c = (IVec3::new(i0.x as i32, i0.y as i32, i0.z as i32) + o)
-            .clamp(IVec3::ZERO, IVec3::splat(resolution as i32 - 1));
+        let c = (IVec3::new(i0.x as i32, i0.y as i32, i0.z as i32) + o).clamp(IVec3::ZERO, top);
         let kept = front.is_none_or(|(p, n)| (c.as_dvec3() + DVec3::splat(0.5) - grid.grid_from_world(p)).dot(n) > 0.0);
         any_in_front |= kept;
         let w = if kept { w } else { 0.0 };
+        unseen[corner] = w;
+        total_unseen += w;
+        let w = match (front, surfaces) {
+            (Some(_), Some(s)) if w > 0.0 => w * s.between(home, c, gc),
+            _ => w,
+        };
         *tap = (cell_index(resolution, c).expect("clamped into the volume"), w);
         total += w;
     }
     if front.is_some() {
         if !any_in_front {
             return taps;
+        }
+        if total <= 0.0 && total_unseen > 0.0 {
+            taps.iter_mut().zip(unseen).for_each(|(t, w)| t.1 = w);
+            total = total_unseen;
         }
         if total <= 0.0 {
             return read_taps(resolution, grid, q, None);
@@ -485,9 +510,10 @@ fn rule_taps(
     p: DVec3,
     n: DVec3,
     rule: LookupRule,
+    surfaces: Option<&geometry::CellSurfaces>,
 ) -> Option<(DVec3, [(usize, f64); 8])> {
     let q = rule_lookup_point(grid, resolution, p, n, rule)?;
-    Some((q, read_taps(resolution, grid, q, rule.in_front.then_some((p, n)))))
+    Some((q, read_taps_seen(resolution, grid, q, rule.in_front.then_some((p, n)), surfaces)))
 }
 
 /// Indirect radiance (W m^-2 sr^-1) leaving a Lambertian surface at `p` with normal `n`.
@@ -531,7 +557,21 @@ pub fn indirect_radiance_with(
     albedo: DVec3,
     rule: LookupRule,
 ) -> DVec3 {
-    let Some((q, taps)) = rule_taps(grid, g.resolution, p, n, rule) else {
+    indirect_radiance_seen(g, grid, p, n, albedo, rule, None)
+}
+
+/// [`indirect_radiance_with`] with the cells in front weighed by the `surfaces` between the
+/// lookup point and them ([`crate::Settings::lookup_surfaces`]; only where `rule.in_front`).
+pub fn indirect_radiance_seen(
+    g: &ShGrid,
+    grid: &GridPlacement,
+    p: DVec3,
+    n: DVec3,
+    albedo: DVec3,
+    rule: LookupRule,
+    surfaces: Option<&geometry::CellSurfaces>,
+) -> DVec3 {
+    let Some((q, taps)) = rule_taps(grid, g.resolution, p, n, rule, surfaces) else {
         return DVec3::ZERO;
     };
     let e = irradiance(&read_sh(g, &taps), n);
@@ -552,7 +592,23 @@ pub fn indirect_radiance_by_axis(
     albedo: DVec3,
     rule: LookupRule,
 ) -> DVec3 {
-    let Some((q, taps)) = rule_taps(grid, axes.resolution, p, n, rule) else {
+    indirect_radiance_by_axis_seen(g, axes, grid, p, n, albedo, rule, None)
+}
+
+/// [`indirect_radiance_by_axis`] with the cells in front weighed by the `surfaces` between the
+/// lookup point and them, as [`indirect_radiance_seen`].
+#[allow(clippy::too_many_arguments)]
+pub fn indirect_radiance_by_axis_seen(
+    g: &ShGrid,
+    axes: &AxisGrid,
+    grid: &GridPlacement,
+    p: DVec3,
+    n: DVec3,
+    albedo: DVec3,
+    rule: LookupRule,
+    surfaces: Option<&geometry::CellSurfaces>,
+) -> DVec3 {
+    let Some((q, taps)) = rule_taps(grid, axes.resolution, p, n, rule, surfaces) else {
         return DVec3::ZERO;
     };
     let mut cube = [[0.0; 3]; 6];
@@ -896,6 +952,41 @@ mod in_front_tests {
         println!("largest max/min over the floor's place in its cell: plain {plain:.3}, in front {front:.3}");
         assert!(plain > 1.6, "plain {plain}");
         assert!(front < 1.3, "in front {front}");
+    }
+
+    #[test]
+    fn a_floor_beside_a_wall_reads_only_the_cells_on_its_side_of_the_wall() {
+        // A wall normal to x at 2.3 cells (in cell 2, covering it), the cells at x < 2 holding
+        // 1 and those at x >= 2 holding 5 (band 0, red). A floor (normal +y) half a cell in
+        // front of which the read's corners straddle x = 2: on the wall's open side (x = 2.4)
+        // it reads 5 alone, behind it (x = 2.2) 1 alone; without the surfaces both blend.
+        let grid = GridPlacement { origin: Vec3::ZERO, cell_size: 1.0, resolution: 6 };
+        let mut g = ShGrid::zeros(6);
+        let mut surfaces = geometry::CellSurfaces::empty(6);
+        for z in 0..6 {
+            for y in 0..6 {
+                for x in 0..6 {
+                    let i = cell_index(6, IVec3::new(x, y, z)).unwrap();
+                    g.cells[i][0][0] = if x < 2 { 1.0 } else { 5.0 };
+                    if x == 2 {
+                        surfaces.cells[i][0] = [0.3, 1.0];
+                    }
+                }
+            }
+        }
+        let read = |x: f64, s: Option<&geometry::CellSurfaces>| {
+            let p = DVec3::new(x, 2.3, 2.6);
+            let q = lookup_point(p, DVec3::Y, 1.0, 0.5);
+            read_sh(&g, &read_taps_seen(6, &grid, q, Some((p, DVec3::Y)), s))[0][0]
+        };
+        assert!((read(2.4, Some(&surfaces)) - 5.0).abs() < 1e-12);
+        assert!((read(2.2, Some(&surfaces)) - 1.0).abs() < 1e-12);
+        for x in [2.2, 2.4] {
+            let v = read(x, None);
+            assert!(v > 1.2 && v < 4.8, "{x}: {v}");
+        }
+        // No surfaces: the read of the cells in front.
+        assert_eq!(read(2.4, Some(&geometry::CellSurfaces::empty(6))), read(2.4, None));
     }
 
     #[test]
