@@ -117,8 +117,16 @@ pub(crate) struct Geometry {
 
 impl Geometry {
     /// `sweep_bins`: the sweep transport's bins per face side (0 without it), whose
-    /// transmittance the resolve writes too.
-    pub fn new(device: &wgpu::Device, resolution: u32, model: crate::OcclusionModel, sweep_bins: u32) -> Self {
+    /// transmittance the resolve writes too; `surfaces`: whether the inject sums and the resolve
+    /// writes the surfaces in the cells (only `lpv.apply` with `Settings::lookup_surfaces` reads
+    /// them).
+    pub fn new(
+        device: &wgpu::Device,
+        resolution: u32,
+        model: crate::OcclusionModel,
+        sweep_bins: u32,
+        surfaces: bool,
+    ) -> Self {
         let module = util::shader(device, "lpv.geometry", include_str!("geometry.wgsl"));
         let inject_layout = util::layout(
             device,
@@ -147,6 +155,7 @@ impl Geometry {
         let constants = [
             ("SQUARED_COSINE", (model == crate::OcclusionModel::SquaredCosine) as u32 as f64),
             ("BINS", (sweep_bins * sweep_bins) as f64),
+            ("SURFACES", surfaces as u32 as f64),
         ];
         let inject =
             util::compute_pipeline_with(device, "lpv.geometry_inject", &module, "inject", &inject_layout, &constants);

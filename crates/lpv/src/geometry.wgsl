@@ -27,6 +27,9 @@ override SQUARED_COSINE: bool = false;
 // face's transmittance in the directions of its axis's plus-face bins (reference::sweep::
 // bin_transmittance), [face cell][axis][BINS] unorm16, two per u32 (BINS is even).
 override BINS: u32 = 0u;
+// Whether the inject sums and the resolve writes the surfaces in the cells (Settings::
+// lookup_surfaces with the lookup in front: nothing else reads them; their buffer stays zero).
+override SURFACES: bool = false;
 
 // The projected area in direction w (basis: its bands 0 and 2) of a sum c of surfel blockings.
 fn projected_area(c: Sh6, basis: Sh6) -> f32 {
@@ -216,7 +219,7 @@ fn flush(s: SurfelSums) {
     add_fixed(o + 1u, s.albedo.y);
     add_fixed(o + 2u, s.albedo.z);
     add_fixed(o + 3u, s.albedo.w);
-    if s.light_cell.x >= 0 {
+    if SURFACES && s.light_cell.x >= 0 {
         let n = inject_params.grid.resolution;
         let l = inject_params.surfaces_offset + geometry_index(vec3<u32>(s.light_cell), n) * 6u;
         add_fixed(l, s.w.x);
@@ -248,7 +251,7 @@ fn inject(@builtin(global_invocation_id) id: vec3<u32>) {
             if s.cell.x < 0 {
                 continue;
             }
-            if all(s.cell == run.cell) && all(s.light_cell == run.light_cell) {
+            if all(s.cell == run.cell) && (!SURFACES || all(s.light_cell == run.light_cell)) {
                 run.b.a += s.b.a;
                 run.b.b += s.b.b;
                 run.albedo += s.albedo;
@@ -458,7 +461,7 @@ fn resolve(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let holds = held_faces(id);
-    if all(id < vec3<u32>(resolve_params.grid.resolution)) {
+    if SURFACES && all(id < vec3<u32>(resolve_params.grid.resolution)) {
         resolve_surfaces(id);
     }
     for (var axis = 0u; axis < 3u; axis++) {

@@ -842,7 +842,13 @@ impl Lpv {
             let transport = TransportPass::new(device, settings, (&set.a, &set.accum, &set.views), &faces);
             Ring { set, transport }
         });
-        let geometry = geometry::Geometry::new(device, n, settings.occlusion_model, settings.occluded_sweep_bins());
+        let geometry = geometry::Geometry::new(
+            device,
+            n,
+            settings.occlusion_model,
+            settings.occluded_sweep_bins(),
+            settings.lookup_surfaces && settings.lookup_in_front,
+        );
         let apply = apply::Apply::new(
             device,
             width,

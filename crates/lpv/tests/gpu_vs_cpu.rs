@@ -1014,6 +1014,9 @@ fn geometry_scene(
         iterations: 0,
         injection_resolution: 16,
         geometry_volume: true,
+        // The surfaces in the cells are summed for the lookup through them only.
+        lookup_in_front: true,
+        lookup_surfaces: true,
         // The albedo volume is filled for multiple bounces only.
         multiple_bounces: sweep_bins.is_none(),
         transport: if sweep_bins.is_some() { lpv::Transport::Sweep } else { lpv::Transport::Propagation },
