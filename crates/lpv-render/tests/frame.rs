@@ -396,6 +396,48 @@ fn stabilized_volume_moves_in_whole_cells_without_changing_the_light() {
 }
 
 #[test]
+fn a_whole_cell_move_of_a_snapped_volume_keeps_the_sweeps_history() {
+    // A still scene's history grows into a mean over every jittered frame. A snapped volume's
+    // whole-cell move reads the same light from the moved cells and is no change, so the history
+    // goes on; the renderer once gave the volume its (unchanged, empty) cached lights again on
+    // every such move, which noted a change and put the history back to its window: `lpv
+    // stability`'s snapped flicker rose from 0.0057 to 0.026. A new light list is a change.
+    let ctx = gpu();
+    let scene = Scene::builtin("cornell").unwrap();
+    let settings = small();
+    assert!(settings.stabilize);
+    let window = settings.lpv.temporal_window;
+    let mut r = Renderer::new(&ctx, &scene, &settings).unwrap();
+    let fitted = r.placement();
+    let cell = fitted.cell_size * 32.0 / 26.0;
+    let history = |r: &Renderer| r.cascades().levels()[0].history_frames();
+    r.set_volume_centre(fitted.centre(), cell).unwrap();
+    let still = window + 2;
+    for _ in 0..still {
+        r.render(&ctx, None).unwrap();
+    }
+    assert_eq!(history(&r), still, "a still scene's history holds every frame");
+    for step in [Vec3::X, Vec3::Y, -Vec3::Z] {
+        r.set_volume_centre(r.placement().centre() + step * cell, cell).unwrap();
+        let before = history(&r);
+        r.render(&ctx, None).unwrap();
+        assert_eq!(history(&r), before + 1, "a whole-cell move {step} restarted the history");
+    }
+    let lamp = lpv::lights::CachedLight {
+        position: fitted.centre().to_array(),
+        range: cell,
+        intensity: [0.1; 3],
+        cos_inner: lpv::lights::POINT_CONE,
+        direction: [0.0, -1.0, 0.0],
+        cos_outer: lpv::lights::POINT_CONE,
+    };
+    r.set_small_lights(&[lamp]).unwrap();
+    r.render(&ctx, None).unwrap();
+    assert_eq!(r.small_light_split().0, 1, "the lamp is cached");
+    assert_eq!(history(&r), window, "a new cached light follows within the window");
+}
+
+#[test]
 fn light_maps_are_drawn_again_only_when_their_view_changes() {
     let ctx = gpu();
     let scene = Scene::builtin("cornell").unwrap();

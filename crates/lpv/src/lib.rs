@@ -605,6 +605,9 @@ pub struct Lpv {
     ring: Option<Ring>,
     /// Small point lights cached in the volume ([`Lpv::set_cached_lights`]); built on first use.
     lights: Option<CachedLights>,
+    /// The list the cached lights hold ([`Lpv::set_cached_lights`]); `None` after a refused
+    /// one, which may have left the old lights in place.
+    cached_list: Option<Vec<lights::CachedLight>>,
     /// What the last frame's light depended on ([`FrameParams::key`]), to tell the sweep's
     /// history whether the scene changed.
     last_frame: std::sync::Mutex<Option<Vec<f32>>>,
@@ -742,6 +745,14 @@ impl TransportPass {
         match self {
             Self::Propagate(p) => p.prepare(queue, grid),
             Self::Sweep(s) => s.prepare(queue, grid, changed, reset),
+        }
+    }
+
+    /// [`sweep::Sweep::history_frames`]; 0 for the propagation.
+    fn history_frames(&self) -> u32 {
+        match self {
+            Self::Propagate(_) => 0,
+            Self::Sweep(s) => s.history_frames(),
         }
     }
 
@@ -885,6 +896,7 @@ impl Lpv {
             last_frame: std::sync::Mutex::new(None),
             reset: std::sync::atomic::AtomicBool::new(false),
             noted_change: std::sync::atomic::AtomicBool::new(false),
+            cached_list: Some(Vec::new()),
         };
         let first = lpv.make_chain(device, 0);
         let _ = lpv.chains[0].set(first);
@@ -1048,6 +1060,14 @@ impl Lpv {
         self.lights.as_ref().map_or(0, |l| l.count)
     }
 
+    /// How many frames the light of the last prepared frame averages, in the sweep's history
+    /// of its jittered bins ([`Settings::temporal_window`]): 1 after a reset, at most the window
+    /// while the scene changes and for a while after, more once it has been still. 0 without the
+    /// jitter or with the propagation. A viewer can show it; a test can tell a change from none.
+    pub fn history_frames(&self) -> u32 {
+        self.transport.history_frames()
+    }
+
     /// Drop the history of the sweep's jitter ([`Settings::temporal_window`]): the next frame
     /// is taken alone and the ones after it averaged. For a cut: a new scene or a camera that
     /// jumps, where nothing of the last frames' light holds.
@@ -1080,11 +1100,19 @@ impl Lpv {
         if let Some(index) = list.iter().position(|l| !l.is_cacheable()) {
             return Err(LpvError::CachedLight { index });
         }
+        // The same list again is no change: the renderer gives it again whenever the volume
+        // moves, and noting a change there put a still scene's history back to its window on
+        // every whole-cell move of a snapped volume (docs/results.md, "Flicker").
+        if self.cached_list.as_deref() == Some(list) {
+            return Ok(());
+        }
         self.note_change();
+        self.cached_list = None;
         if list.is_empty() {
             if let Some(l) = &mut self.lights {
                 l.count = 0;
             }
+            self.cached_list = Some(Vec::new());
             return Ok(());
         }
         let each = std::mem::size_of::<lights::CachedLight>() as u64;
@@ -1120,6 +1148,7 @@ impl Lpv {
         queue.write_buffer(&l.buffer, 0, bytemuck::cast_slice(list));
         l.count = list.len() as u32;
         l.max_range = list.iter().map(|l| l.range).fold(0.0, f32::max);
+        self.cached_list = Some(list.to_vec());
         Ok(())
     }
 

@@ -495,6 +495,16 @@ impl Sweep {
         t.parity ^= 1;
     }
 
+    /// Frames the last prepared frame's light averages: 1 after a reset, up to the window while
+    /// the scene changes and settles, more once it has been still (a cumulative mean); 0 without
+    /// the temporal jitter.
+    pub fn history_frames(&self) -> u32 {
+        if self.window == 0 {
+            return 0;
+        }
+        self.temporal_state.lock().map_or(0, |t| t.history.count)
+    }
+
     /// The `3 n` slices, then the resolve into the textures.
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass) {
         let n = self.resolution;
