@@ -14,11 +14,12 @@ fn shared_scene() -> PathBuf {
     p
 }
 
-/// The indirect relative MAE recorded in docs/results.md ("The surfaces in the cells") for the
-/// defaults (32^3, the sweep transport with 4 bins per face side and its temporal jitter,
-/// geometry volume, injection shift, the lookup half a cell out over the cells in front weighed
-/// by the surfaces in the cells, read by axis; 0.225 without the surfaces).
-const RECORDED_INDIRECT_REL_MAE: f64 = 0.224;
+/// The indirect relative MAE recorded in docs/results.md ("No light shift") for the defaults
+/// (32^3, the sweep transport with 4 bins per face side and its temporal jitter, geometry
+/// volume, no light shift, the lookup half a cell out over the cells in front weighed by the
+/// surfaces in the cells, read by axis; 0.224 with the half-cell light shift, 0.225 with it and
+/// without the surfaces).
+const RECORDED_INDIRECT_REL_MAE: f64 = 0.198;
 
 #[test]
 fn cornell_sun_matches_the_path_tracer() {
@@ -57,13 +58,14 @@ fn cornell_sun_matches_the_path_tracer() {
         mae <= RECORDED_INDIRECT_REL_MAE + 0.05,
         "indirect rel MAE {mae:.3} rose more than 5 points above the recorded {RECORDED_INDIRECT_REL_MAE}"
     );
-    // Issue 23: what a person sees, guarded at the recorded figures (docs/results.md, "The
-    // surfaces in the cells"): FLIP of the picture 0.279, band-pass error of the indirect light
-    // 0.127 (0.278 and 0.130 without the surfaces; read from two SH bands: 0.367 and 0.148).
+    // Issue 23: what a person sees, guarded at the recorded figures (docs/results.md, "No light
+    // shift"): FLIP of the picture 0.270, band-pass error of the indirect light 0.099 (0.279 and
+    // 0.127 with the half-cell light shift, 0.278 and 0.130 with it and without the surfaces;
+    // read from two SH bands: 0.367 and 0.148).
     let p = &m["perceptual"];
     let (flip, band) = (p["picture_flip"].as_f64().unwrap(), p["indirect_bandpass"].as_f64().unwrap());
-    assert!(flip <= 0.279 + 0.02, "picture FLIP {flip:.3} rose above the recorded 0.279");
-    assert!(band <= 0.127 + 0.01, "indirect band-pass error {band:.3} rose above the recorded 0.127");
+    assert!(flip <= 0.270 + 0.02, "picture FLIP {flip:.3} rose above the recorded 0.270");
+    assert!(band <= 0.099 + 0.01, "indirect band-pass error {band:.3} rose above the recorded 0.099");
     assert!(out.join("error_indirect.png").is_file() && out.join("error_direct.png").is_file());
     std::fs::remove_dir_all(&out).ok();
 }
@@ -154,11 +156,12 @@ fn builtin_atrium_against_its_reference() {
 /// The box lit by a spot light and by a point light (issue 12) against their path-traced
 /// references (tools/reference/cornell-spot and cornell-point, made with glTF's spot falloff):
 /// direct energy within 3 %, indirect energy 0.67 to 1.5, and the indirect error guarded at its
-/// recorded figure (spot 12.4 %, point 9.0 %, docs/results.md "The surfaces in the cells"; 12.5 %
-/// and 9.1 % without the surfaces, 18.9 % and 14.5 % read from two SH bands).
+/// recorded figure (spot 11.8 %, point 9.9 %, docs/results.md "No light shift"; 12.4 % and 9.0 %
+/// with the half-cell light shift, 12.5 % and 9.1 % with it and without the surfaces, 18.9 % and
+/// 14.5 % read from two SH bands).
 #[test]
 fn spot_and_point_lit_boxes_against_their_references() {
-    for (name, recorded) in [("cornell-spot", 0.124), ("cornell-point", 0.090)] {
+    for (name, recorded) in [("cornell-spot", 0.118), ("cornell-point", 0.099)] {
         let m = render_and_compare(name, &[name], &builtin_reference(name));
         println!("{name}: {m}");
         let e = m["direct"]["energy"]["luminance"].as_f64().unwrap();
@@ -173,9 +176,10 @@ fn spot_and_point_lit_boxes_against_their_references() {
 
 /// The held-out scenes (issue 23, part 5: references of our own that no default was tuned on;
 /// tools/reference/README.md): the indirect energy within 0.1 of its recorded figure and the
-/// MAE at most 5 points above it (docs/results.md, "The surfaces in the cells": thin-wall's room
-/// A 1.004 and 15.7 %, the atrium's courtyard 1.003 and 21.9 %, the room lit through its roof
-/// 0.984 and 19.0 %; without the surfaces 1.003 and 15.7 %, 0.990 and 22.5 %, 1.080 and
+/// MAE at most 5 points above it (docs/results.md, "No light shift": thin-wall's room A 0.978 and
+/// 15.6 %, the atrium's courtyard 1.005 and 19.8 %, the room lit through its roof 0.978 and
+/// 18.8 %; with the half-cell light shift 1.004 and 15.7 %, 1.003 and 21.9 %, 0.984 and 19.0 %;
+/// with it and without the surfaces 1.003 and 15.7 %, 0.990 and 22.5 %, 1.080 and
 /// 28.7 %; read from two SH bands 0.897 and 20.7 %, 0.924 and 21.8 %,
 /// 1.055 and 38.2 %; the last 0.672 and 80.7 % before a lit roof's light stopped crossing the
 /// roof).
@@ -184,9 +188,9 @@ fn held_out_scenes_against_their_references() {
     let roof = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tools/reference/scenes/roof_room.gltf");
     let roof = roof.to_str().unwrap();
     for (name, args, energy, mae) in [
-        ("thin-wall-a", vec!["thin-wall", "--camera", "0"], 1.004, 0.157),
-        ("atrium-courtyard", vec!["atrium", "--camera", "0"], 1.003, 0.219),
-        ("roof-room", vec![roof], 0.984, 0.190),
+        ("thin-wall-a", vec!["thin-wall", "--camera", "0"], 0.978, 0.156),
+        ("atrium-courtyard", vec!["atrium", "--camera", "0"], 1.005, 0.198),
+        ("roof-room", vec![roof], 0.978, 0.188),
     ] {
         let m = render_and_compare(name, &args, &builtin_reference(name));
         let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
@@ -211,7 +215,9 @@ fn held_out_scenes_against_their_references() {
 /// cascades 24.1 % (right 14.8 %). Read by axis (issue 23): one volume 25.5 % (right 21.3 %),
 /// three cascades 25.1 % (right 22.6 %): the near wall reads 1.18x and 1.21x the path tracer's
 /// light, the head-on light of the field that two bands read at 3/4 (0.95x and 0.98x before),
-/// and the finest cascade no longer wins there. Guarded: three cascades no worse than one volume
+/// and the finest cascade no longer wins there. Without the light shift (docs/results.md, "No
+/// light shift"): one volume 22.6 % (right 18.8 %), three cascades 21.7 % (right 16.9 %), the
+/// finest cascade ahead near the camera again. Guarded: three cascades no worse than one volume
 /// overall, near the camera within two points of it, both at most two points above the record.
 #[test]
 fn three_cascades_against_one_volume_near_the_camera_in_the_atrium() {
@@ -230,7 +236,7 @@ fn three_cascades_against_one_volume_near_the_camera_in_the_atrium() {
     println!("one volume {one:.3} (near {one_near:.3}), three cascades {three:.3} (near {three_near:.3})");
     assert!(three <= one + 0.005, "three cascades' indirect MAE {three:.3} is worse than one volume's {one:.3}");
     assert!(three_near <= one_near + 0.02, "near the camera: three cascades {three_near:.3}, one volume {one_near:.3}");
-    assert!(three <= 0.271 && three_near <= 0.246, "three cascades rose above the recorded 25.1 % and 22.6 %");
+    assert!(three <= 0.237 && three_near <= 0.189, "three cascades rose above the recorded 21.7 % and 16.9 %");
 }
 
 fn lpv() -> Command {
@@ -322,6 +328,18 @@ fn defaults_beat_the_paper_preset() {
     assert!(leak <= 0.01, "thin-wall leak {leak} above issue 23's 0.01");
     assert!(mae <= 0.75 * mae_paper, "cornell_sun MAE {mae} is more than 3/4 of the paper's {mae_paper}");
     assert!((0.67..=1.5).contains(&energy), "cornell_sun indirect energy ratio {energy}");
+    // Issue 23: in both phases no more flicker than the old defaults' (895db23: the volume moving
+    // 0.0131 snapped and 0.392 unsnapped, the sun turning 0.0448 and 0.170); recorded 0.0059 and
+    // 0.277, 0.0296 and 0.0476 (docs/results.md, "No light shift"). A snapped volume's
+    // whole-cell moves once restarted the sweep's history and gave 0.026.
+    let sun = &s["sun_turning"];
+    let (sun_snapped, sun_unsnapped) =
+        (sun["flicker_snapped"].as_f64().unwrap(), sun["flicker_unsnapped"].as_f64().unwrap());
+    println!("flicker, the sun turning: snapped {sun_snapped:.5}, unsnapped {sun_unsnapped:.5}");
+    assert!(snapped <= 0.0131, "snapped flicker {snapped} above the old defaults' 0.0131");
+    assert!(unsnapped <= 0.392, "unsnapped flicker {unsnapped} above the old defaults' 0.392");
+    assert!(sun_snapped <= 0.0448, "flicker with the sun turning, snapped, {sun_snapped} above the old 0.0448");
+    assert!(sun_unsnapped <= 0.170, "flicker with the sun turning, unsnapped, {sun_unsnapped} above the old 0.170");
     assert!(
         unsnapped >= 4.0 * snapped,
         "snapping cuts flicker only {:.2}x ({snapped} vs {unsnapped})",

@@ -83,9 +83,10 @@ pub struct Settings {
     /// surfaces seen at grazing angles, whose normal shift alone leaves the VPL close to the
     /// wall. Higher: less light behind thin walls, VPLs further from their surfaces, and the
     /// light of two lit surfaces moved out of the cells of the corner where they meet. Default
-    /// 0.5, a measured constant: with [`Settings::lookup_surfaces`] 0 draws the picture better on
-    /// seven of eight scenes but flickers more while an unsnapped volume moves or the sun turns
-    /// (docs/results.md, "The surfaces in the cells").
+    /// 0: a VPL lies on its surface, and [`Settings::lookup_surfaces`] keeps a surface from
+    /// reading the light behind a wall, which the shift did before; 0.5 was the default until
+    /// then, and 0 draws the picture better on seven of eight scenes (docs/results.md, "The
+    /// surfaces in the cells" and "No light shift").
     pub light_shift_cells: f32,
     /// How flux moves between cells: the paper's six directions (default: measured better on
     /// every figure of docs/results.md) or the five faces of Kaplanyan and Dachsbacher 2010
@@ -297,7 +298,6 @@ impl Settings {
         match preset {
             Preset::Paper => paper,
             Preset::Default => Self {
-                light_shift_cells: 0.5,
                 geometry_volume: true,
                 transport: Transport::Sweep,
                 sweep_bins: 4,
