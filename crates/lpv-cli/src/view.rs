@@ -600,6 +600,7 @@ impl App {
             history: &self.history,
             status: self.status.as_deref(),
             sun_irradiance: self.sun_irradiance,
+            history_frames: renderer.cascades().levels()[0].history_frames(),
         };
         let live = &mut self.live;
         let out = g.egui_ctx.run_ui(raw, |ui| {
@@ -728,6 +729,8 @@ struct PanelFacts<'a> {
     history: &'a VecDeque<FrameTimes>,
     status: Option<&'a str>,
     sun_irradiance: Option<Vec3>,
+    /// Frames the finest volume's light averages (`lpv::Lpv::history_frames`).
+    history_frames: u32,
 }
 
 /// A colour per pass label, fixed by its name (the graph's lines and the bars agree).
@@ -801,6 +804,13 @@ fn settings_panel(ui: &mut egui::Ui, live: &mut Live, facts: &PanelFacts) {
         _ => {}
     }
     ui.separator();
+    // How settled the bounce light is: the sweep's jittered frames it averages, which restart at
+    // the window whenever the light changes (docs/technique.md 4e).
+    ui.label(match facts.history_frames {
+        0 => "bounce light: each frame alone (no temporal jitter)".to_string(),
+        1 => "bounce light: this frame alone (history reset)".to_string(),
+        k => format!("bounce light: mean of {k} jittered frames"),
+    });
     gpu_times(ui, facts.history);
     ui.separator();
     ui.collapsing(format!("lights ({})", facts.lights.len()), |ui| {
