@@ -313,6 +313,13 @@ impl Settings {
 }
 
 impl Settings {
+    /// Whether `lpv.apply` reads the surfaces in the cells ([`Settings::lookup_surfaces`]): only
+    /// the lookup in front weighs its cells by them, and only the geometry volume places them.
+    /// `lpv.geometry_inject` sums them and `lpv.geometry_resolve` writes them only then.
+    pub fn reads_surfaces(&self) -> bool {
+        self.lookup_surfaces && self.lookup_in_front && self.geometry_volume
+    }
+
     /// How `lpv.apply` reads the volume, for the CPU reference
     /// (`reference::indirect_radiance_with`).
     pub fn lookup_rule(&self) -> reference::LookupRule {
@@ -858,7 +865,7 @@ impl Lpv {
             n,
             settings.occlusion_model,
             settings.occluded_sweep_bins(),
-            settings.lookup_surfaces && settings.lookup_in_front,
+            settings.reads_surfaces(),
         );
         let apply = apply::Apply::new(
             device,
@@ -870,7 +877,7 @@ impl Lpv {
                 in_front: settings.lookup_in_front,
                 cascaded: settings.cascades > 1,
                 axes: settings.lookup_basis == LookupBasis::Axes,
-                surfaces: settings.lookup_surfaces && settings.geometry_volume,
+                surfaces: settings.reads_surfaces(),
             },
         );
         // Sides rsm_size >> k down to one VPL: injection_resolution >> k >= 1.
@@ -1102,7 +1109,8 @@ impl Lpv {
         }
         // The same list again is no change: the renderer gives it again whenever the volume
         // moves, and noting a change there put a still scene's history back to its window on
-        // every whole-cell move of a snapped volume (docs/results.md, "Flicker").
+        // every whole-cell move of a snapped volume (docs/results.md, "No light shift, and the
+        // history through a snapped volume's moves").
         if self.cached_list.as_deref() == Some(list) {
             return Ok(());
         }
