@@ -1,18 +1,18 @@
 #!/usr/bin/env python3
 """Where a render's band-pass error lies: a map, and the share of it in named parts of the image.
 
+    lpv compare OURS REFERENCE
     tools/bandpass-map.py OURS REFERENCE [--box NAME=X0,Y0,X1,Y1 ...] [--map OUT.png] [--row Y]
 
-OURS is an `lpv render` folder, REFERENCE a path-traced one (indirect.exr, mask.png). The error
-is `lpv compare`'s band-pass error (crates/lpv-cli/src/compare.rs, `bandpass_error`): the
-difference of the masked Gaussian blurs of sigma 1 and 8 pixels at 256 pixels' width (scaled
-with the width, cut at 4 sigma) of the indirect luminance, ours minus the reference's, its
-absolute value averaged over the mask, over the reference's mean luminance. The tool prints that
-figure (it repeats `lpv compare`'s to the rounding of the blur's cut), how much of the error
-the worst pixels carry, and for each --box (fractions of the width and height, y down, as `lpv
-compare`'s rectangles) its share of the error, its share of the mask's pixels and the figure
-with that part's error taken out. --map writes |error| per pixel, white at half the reference's
-mean luminance, twice the size. --row prints both images' indirect luminance along pixel row Y.
+OURS is an `lpv render` folder that `lpv compare` has scored against REFERENCE, a path-traced
+one (indirect.exr, mask.png): compare writes the band-pass error per pixel into OURS as
+error_bandpass.exr (crates/lpv-cli/src/compare.rs, `bandpass_error_map`: |band-pass of ours -
+band-pass of the reference's indirect luminance| over the reference's mean, 0 outside the mask),
+whose mean over the mask is the band-pass error it prints. The tool prints that figure, how much
+of the error the worst pixels carry, and for each --box (fractions of the width and height, y
+down, as `lpv compare`'s rectangles) its share of the error, its share of the mask's pixels and
+the figure with that part's error taken out. --map writes the error per pixel, white at 0.5,
+twice the size. --row prints both images' indirect luminance along pixel row Y.
 """
 import argparse
 import os
@@ -20,25 +20,9 @@ import sys
 
 import numpy as np
 from PIL import Image
-from scipy.ndimage import gaussian_filter
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from contacts import exr, luminance  # noqa: E402
-
-SIGMAS_AT_256 = (1.0, 8.0)
-RADIUS_SIGMAS = 4.0
-
-
-def masked_blur(y, mask, sigma):
-    c = mask.astype(np.float64)
-    num = gaussian_filter(y * c, sigma, mode="constant", truncate=RADIUS_SIGMAS)
-    den = gaussian_filter(c, sigma, mode="constant", truncate=RADIUS_SIGMAS)
-    return np.where(den > 1e-12, num / np.maximum(den, 1e-12), 0.0)
-
-
-def bandpass(y, mask):
-    s = y.shape[1] / 256.0
-    return masked_blur(y, mask, SIGMAS_AT_256[0] * s) - masked_blur(y, mask, SIGMAS_AT_256[1] * s)
 
 
 def parse_box(text):
@@ -63,11 +47,14 @@ def main():
     for path in (f"{a.ours}/indirect.exr", f"{a.reference}/indirect.exr"):
         if not os.path.exists(path):
             sys.exit(f"error: {path} does not exist")
+    if not os.path.exists(f"{a.ours}/error_bandpass.exr"):
+        sys.exit(f"error: {a.ours}/error_bandpass.exr does not exist: run `lpv compare {a.ours} {a.reference}` first")
     yo = luminance(exr(f"{a.ours}/indirect.exr"))
     yr = luminance(exr(f"{a.reference}/indirect.exr"))
-    if yo.shape != yr.shape:
-        sys.exit(f"error: ours is {yo.shape[1]}x{yo.shape[0]}, the reference {yr.shape[1]}x{yr.shape[0]}")
-    yo = np.where(np.isfinite(yo), yo, 0.0)
+    err = exr(f"{a.ours}/error_bandpass.exr")[..., 0]
+    if not yo.shape == yr.shape == err.shape:
+        sys.exit(f"error: ours is {yo.shape[1]}x{yo.shape[0]}, the reference {yr.shape[1]}x{yr.shape[0]}, "
+                 f"error_bandpass.exr {err.shape[1]}x{err.shape[0]}: compare them again")
     mask_path = f"{a.reference}/mask.png"
     if os.path.exists(mask_path):
         mask = np.asarray(Image.open(mask_path).convert("L")) > 127
@@ -76,10 +63,8 @@ def main():
     h, w = yr.shape
     if a.row is not None and not 0 <= a.row < h:
         sys.exit(f"error: --row {a.row} is outside the image (0 to {h - 1})")
-    mean = yr[mask].mean()
-    err = np.abs(bandpass(yo, mask) - bandpass(yr, mask)) * mask
     total = err[mask].sum()
-    print(f"band-pass error {err[mask].mean() / mean:.4f}")
+    print(f"band-pass error {err[mask].mean():.4f}")
     worst = np.sort(err[mask])[::-1]
     carried = np.cumsum(worst) / total
     for q in (0.05, 0.10, 0.25, 0.50):
@@ -89,7 +74,7 @@ def main():
         part = np.zeros_like(mask)
         part[int(y0 * h):int(np.ceil(y1 * h)), int(x0 * w):int(np.ceil(x1 * w))] = True
         part &= mask
-        rest = err[mask & ~part].sum() / mask.sum() / mean
+        rest = err[mask & ~part].sum() / mask.sum()
         print(f"{name}: {100 * err[part].sum() / total:.1f} % of the error on {100 * part.sum() / mask.sum():.1f} % "
               f"of the pixels; without it {rest:.4f}")
     if a.row is not None:
@@ -98,7 +83,7 @@ def main():
             if mask[a.row, x]:
                 print(f"{x} {yo[a.row, x]:.5f} {yr[a.row, x]:.5f}")
     if a.map:
-        img = np.clip(err / (0.5 * mean), 0, 1)
+        img = np.clip(err / 0.5, 0, 1)
         Image.fromarray((img * 255).astype(np.uint8)).resize((2 * w, 2 * h), Image.NEAREST).save(a.map)
         print(f"wrote {a.map}")
 

@@ -240,13 +240,21 @@ pub fn bandpass(img: &[[f32; 3]], mask: &[bool], width: usize, height: usize) ->
     fine.iter().zip(&coarse).map(|(f, c)| f - c).collect()
 }
 
-/// Mean over the mask of |[`bandpass`]`(ours) - bandpass(reference)`| over the mean of the
-/// reference's luminance.
-pub fn bandpass_error(ours: &[[f32; 3]], reference: &[[f32; 3]], mask: &[bool], width: usize, height: usize) -> f64 {
+/// Per pixel, |[`bandpass`]`(ours) - bandpass(reference)`| over the mean of the reference's
+/// luminance over the mask; 0 outside the mask. Its mean over the mask is the band-pass error
+/// ([`Perceptual::indirect_bandpass`]); `lpv compare` writes it as `error_bandpass.exr`, where
+/// the error lies.
+pub fn bandpass_error_map(
+    ours: &[[f32; 3]],
+    reference: &[[f32; 3]],
+    mask: &[bool],
+    width: usize,
+    height: usize,
+) -> Vec<f64> {
     let (bo, br) = (bandpass(ours, mask, width, height), bandpass(reference, mask, width, height));
-    let diff: Vec<f64> = bo.iter().zip(&br).map(|(o, r)| (o - r).abs()).collect();
     let yr: Vec<f64> = reference.iter().map(|p| luminance(*p) as f64).collect();
-    mean_over(&diff, mask) / mean_over(&yr, mask)
+    let mean = mean_over(&yr, mask);
+    bo.iter().zip(&br).zip(mask).map(|((o, r), &m)| if m { (o - r).abs() / mean } else { 0.0 }).collect()
 }
 
 fn finite_or_zero(v: f32) -> f32 {
@@ -262,8 +270,15 @@ fn mean_luminance(img: &[[f32; 3]], mask: &[bool]) -> f64 {
 }
 
 /// The measures of what a person sees, of `ours` against `reference` (both `width` x
-/// `height`), over `mask`. Non-finite pixels of ours count as black.
-pub fn perceptual_of(ours: &Light, reference: &Light, mask: &[bool], width: u32, height: u32) -> Perceptual {
+/// `height`), over `mask`, and the band-pass error per pixel ([`bandpass_error_map`]).
+/// Non-finite pixels of ours count as black.
+pub fn perceptual_of(
+    ours: &Light,
+    reference: &Light,
+    mask: &[bool],
+    width: u32,
+    height: u32,
+) -> (Perceptual, Vec<f64>) {
     let clean = |img: &[[f32; 3]]| -> Vec<[f32; 3]> { img.iter().map(|p| p.map(finite_or_zero)).collect() };
     let sum = |a: &[[f32; 3]], b: &[[f32; 3]]| -> Vec<[f32; 3]> {
         a.iter().zip(b).map(|(a, b)| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]).collect()
@@ -279,15 +294,16 @@ pub fn perceptual_of(ours: &Light, reference: &Light, mask: &[bool], width: u32,
     let scaled: Vec<[f32; 3]> = oi.iter().map(|p| p.map(|v| (v as f64 * indirect_scale) as f32)).collect();
     let indirect_exposure = exposure_for(reference.indirect, mask);
     let indirect_flip_scaled = flip_over_mask(&scaled, reference.indirect, mask, width, height, indirect_exposure);
-    let indirect_bandpass = bandpass_error(&oi, reference.indirect, mask, width as usize, height as usize);
-    Perceptual {
+    let bandpass_map = bandpass_error_map(&oi, reference.indirect, mask, width as usize, height as usize);
+    let perceptual = Perceptual {
         picture_flip,
         indirect_flip_scaled,
-        indirect_bandpass,
+        indirect_bandpass: mean_over(&bandpass_map, mask),
         picture_exposure,
         indirect_exposure,
         indirect_scale,
-    }
+    };
+    (perceptual, bandpass_map)
 }
 
 /// Mean luminance of each of `bands` equal vertical strips of a `width`-wide image, left to
@@ -384,6 +400,8 @@ pub struct Scores {
     pub perceptual: Perceptual,
     /// False-colour error images (file name, [`error_image`] pixels) and their size.
     pub errors: Vec<(String, Vec<u8>)>,
+    /// [`bandpass_error_map`], grey.
+    pub bandpass_map: Vec<[f32; 3]>,
     pub width: u32,
     pub height: u32,
 }
@@ -451,7 +469,7 @@ pub fn score(
             m.iter().zip(img.pixels()).map(|(&m, p)| m && (p.0[0] as f32) < o.below * 255.0).collect();
         results.push(("indirect_occluded", metrics_of(&ours_indirect, &ref_indirect, &inside, name)));
     }
-    let perceptual = perceptual_of(
+    let (perceptual, bandpass_map) = perceptual_of(
         &Light { direct: &ours_direct, indirect: &ours_indirect },
         &Light { direct: &ref_direct, indirect: &ref_indirect },
         &m,
@@ -466,6 +484,7 @@ pub fn score(
             ("error_direct.png".into(), error_image(&ours_direct, &ref_direct, &m)),
             ("error_indirect.png".into(), error_image(&ours_indirect, &ref_indirect, &m)),
         ],
+        bandpass_map: bandpass_map.iter().map(|&e| [e as f32; 3]).collect(),
         width: w,
         height: h,
     })
@@ -482,7 +501,8 @@ fn to_json(s: &Scores) -> Result<serde_json::Map<String, serde_json::Value>> {
 }
 
 /// Runs the comparison (and the floor's, with `--floor`); prints text or JSON; writes
-/// `error_direct.png` and `error_indirect.png` into `ours_dir`.
+/// `error_direct.png`, `error_indirect.png` and `error_bandpass.exr` ([`bandpass_error_map`])
+/// into `ours_dir`.
 pub fn run(ours_dir: &Path, ref_dir: &Path, options: Options) -> Result<()> {
     let ours = score(ours_dir, ref_dir, options.region, options.occluded.as_ref())?;
     let floor = match options.floor {
@@ -495,6 +515,12 @@ pub fn run(ours_dir: &Path, ref_dir: &Path, options: Options) -> Result<()> {
     for (name, px) in &ours.errors {
         crate::output::write_png(&ours_dir.join(name), px, ours.width, ours.height)?;
     }
+    crate::output::write_exr_in_place(
+        &ours_dir.join("error_bandpass.exr"),
+        ours.width,
+        ours.height,
+        &ours.bandpass_map,
+    )?;
     if options.json {
         let mut obj = to_json(&ours)?;
         if let (Some(f), Some(dir)) = (&floor, options.floor) {
@@ -600,6 +626,12 @@ mod tests {
     }
 
     /// A smooth `w` x `h` image: a warm gradient brightest at the top left.
+    /// The band-pass error: the mean over the mask of [`bandpass_error_map`] (as
+    /// [`perceptual_of`] takes it).
+    fn bandpass_error(ours: &[[f32; 3]], reference: &[[f32; 3]], mask: &[bool], width: usize, height: usize) -> f64 {
+        mean_over(&bandpass_error_map(ours, reference, mask, width, height), mask)
+    }
+
     fn smooth(w: usize, h: usize, level: f32) -> Vec<[f32; 3]> {
         (0..w * h)
             .map(|i| {
@@ -621,7 +653,7 @@ mod tests {
         let (direct, indirect) = (half_lit(w, h), smooth(w, h, 0.1));
         let mask: Vec<bool> = (0..w * h).map(|i| i % 7 != 0).collect();
         let light = Light { direct: &direct, indirect: &indirect };
-        let p = perceptual_of(&light, &light, &mask, w as u32, h as u32);
+        let (p, _) = perceptual_of(&light, &light, &mask, w as u32, h as u32);
         assert_eq!((p.picture_flip, p.indirect_flip_scaled, p.indirect_bandpass), (0.0, 0.0, 0.0), "{p:?}");
         assert!((p.indirect_scale - 1.0).abs() < 1e-12, "{p:?}");
     }
@@ -688,12 +720,39 @@ mod tests {
     }
 
     #[test]
+    fn the_bandpass_map_is_zero_outside_the_mask_and_averages_to_the_bandpass_error() {
+        let (w, h) = (64, 48);
+        let reference = smooth(w, h, 0.1);
+        let ours: Vec<[f32; 3]> = reference
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p.map(|v| v + if (i % w) / 4 % 2 == 0 { 0.01 } else { 0.0 }))
+            .collect();
+        let mask: Vec<bool> = (0..w * h).map(|i| i % w < 50).collect();
+        let map = bandpass_error_map(&ours, &reference, &mask, w, h);
+        assert!(map.iter().zip(&mask).all(|(&e, &m)| m || e == 0.0), "non-zero outside the mask");
+        let mean = map.iter().sum::<f64>() / mask.iter().filter(|&&m| m).count() as f64;
+        // What `lpv compare` reports and writes.
+        let dark = vec![[0.0f32; 3]; w * h];
+        let (p, written) = perceptual_of(
+            &Light { direct: &dark, indirect: &ours },
+            &Light { direct: &dark, indirect: &reference },
+            &mask,
+            w as u32,
+            h as u32,
+        );
+        assert_eq!(written, map);
+        let figure = p.indirect_bandpass;
+        assert!(figure > 0.01 && (mean - figure).abs() <= 1e-12 * figure, "map mean {mean}, figure {figure}");
+    }
+
+    #[test]
     fn a_constant_scale_of_the_indirect_leaves_the_scaled_flip_near_zero_and_raises_the_picture_flip() {
         let (w, h) = (128, 128);
         let (direct, indirect) = (half_lit(w, h), smooth(w, h, 0.3));
         let doubled: Vec<[f32; 3]> = indirect.iter().map(|p| p.map(|v| 2.0 * v)).collect();
         let mask = vec![true; w * h];
-        let p = perceptual_of(
+        let (p, _) = perceptual_of(
             &Light { direct: &direct, indirect: &doubled },
             &Light { direct: &direct, indirect: &indirect },
             &mask,

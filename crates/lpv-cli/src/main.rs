@@ -44,8 +44,8 @@ enum Command {
     Export(ExportArgs),
     /// Compare a render's direct.exr and indirect.exr with reference images: energy ratio,
     /// relative MAE and RMSE over the reference's mask, FLIP of the tone-mapped pictures and of
-    /// the indirect light, band-pass error of the indirect light; writes error_*.png into
-    /// OURS_DIR.
+    /// the indirect light, band-pass error of the indirect light; writes error_*.png and the
+    /// band-pass error per pixel, error_bandpass.exr, into OURS_DIR.
     Compare(CompareArgs),
     /// Measure flicker: the view and the sun stay fixed while the volume (and the RSM) follows
     /// a point moving in sub-cell steps, then the sun turns slowly; with snapping on and off.

@@ -115,13 +115,28 @@ pub fn write_all(
     result
 }
 
-/// RGBA8 as a PNG, written beside its name and renamed into place (never half-written).
-pub fn write_png(path: &Path, rgba: &[u8], width: u32, height: u32) -> Result<()> {
+/// Writes `path` through `write` to a file beside it, then renames that into place, so that
+/// `path` is never half-written.
+fn write_in_place(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.partial"));
-    image::save_buffer_with_format(&tmp, rgba, width, height, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    write(&tmp)?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// RGBA8 as a PNG, written beside its name and renamed into place (never half-written).
+pub fn write_png(path: &Path, rgba: &[u8], width: u32, height: u32) -> Result<()> {
+    write_in_place(path, |tmp| {
+        image::save_buffer_with_format(
+            tmp,
+            rgba,
+            width,
+            height,
+            image::ExtendedColorType::Rgba8,
+            image::ImageFormat::Png,
+        )
+        .with_context(|| format!("cannot write {}", path.display()))
+    })
 }
 
 /// Linear RGB, 32-bit float channels.
@@ -132,6 +147,11 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[[f32; 3]]) -> Resu
         (p[0], p[1], p[2])
     })
     .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// [`write_exr`] beside its name, renamed into place (never half-written).
+pub fn write_exr_in_place(path: &Path, width: u32, height: u32, rgb: &[[f32; 3]]) -> Result<()> {
+    write_in_place(path, |tmp| write_exr(tmp, width, height, rgb))
 }
 
 /// Reads a linear RGB EXR.
@@ -177,11 +197,7 @@ pub fn tonemap(input: &Path, output: &Path, exposure: Option<f32>) -> Result<()>
             [r, g, b, 255]
         })
         .collect();
-    let tmp = output
-        .with_file_name(format!(".{}.partial", output.file_name().map(|n| n.to_string_lossy()).unwrap_or_default()));
-    image::save_buffer_with_format(&tmp, &bytes, w, h, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
-        .with_context(|| format!("cannot write {}", output.display()))?;
-    std::fs::rename(&tmp, output).with_context(|| format!("cannot write {}", output.display()))?;
+    write_png(output, &bytes, w, h)?;
     println!("wrote {} (exposure {exposure})", output.display());
     Ok(())
 }

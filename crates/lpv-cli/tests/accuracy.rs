@@ -67,6 +67,7 @@ fn cornell_sun_matches_the_path_tracer() {
     assert!(flip <= 0.270 + 0.02, "picture FLIP {flip:.3} rose above the recorded 0.270");
     assert!(band <= 0.099 + 0.01, "indirect band-pass error {band:.3} rose above the recorded 0.099");
     assert!(out.join("error_indirect.png").is_file() && out.join("error_direct.png").is_file());
+    assert!(out.join("error_bandpass.exr").is_file(), "lpv compare wrote no error_bandpass.exr");
     std::fs::remove_dir_all(&out).ok();
 }
 
