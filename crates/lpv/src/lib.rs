@@ -83,10 +83,11 @@ pub struct Settings {
     /// surfaces seen at grazing angles, whose normal shift alone leaves the VPL close to the
     /// wall. Higher: less light behind thin walls, VPLs further from their surfaces, and the
     /// light of two lit surfaces moved out of the cells of the corner where they meet. Default
-    /// 0: a VPL lies on its surface, and [`Settings::lookup_surfaces`] keeps a surface from
-    /// reading the light behind a wall, which the shift did before; 0.5 was the default until
-    /// then, and 0 draws the picture better on seven of eight scenes (docs/results.md, "The
-    /// surfaces in the cells" and "No light shift").
+    /// 0: a VPL stands only the normal shift off its surface, and
+    /// [`Settings::lookup_surfaces`] keeps a surface from reading the light behind a wall, which
+    /// the shift did before; 0.5 was the default until then, and 0 draws the picture better on
+    /// seven of eight scenes (docs/results.md, "The surfaces in the cells" and "No light
+    /// shift").
     pub light_shift_cells: f32,
     /// How flux moves between cells: the paper's six directions (default: measured better on
     /// every figure of docs/results.md) or the five faces of Kaplanyan and Dachsbacher 2010
