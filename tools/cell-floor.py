@@ -11,8 +11,8 @@ folder (indirect.exr).
 
 The tool finds, by linear least squares per colour channel, the volume whose read by the
 default lookup (docs/technique.md 5: half a cell in front of the surface, the cells in front of
-its plane renormalised, the irradiance by axis blended by the normal's squared components,
-nothing outside the volume) comes closest to the reference's indirect radiance over every pixel
+its plane, those a turned surface cuts weighed down, renormalised, the irradiance by axis blended by the normal's squared components with
+the first moment's term, nothing outside the volume) comes closest to the reference's indirect radiance over every pixel
 of this view. It writes what that volume gives as OUT/indirect.exr beside RENDER's direct.exr
 and timings.json, and the volume's slots as OUT/volume_axes.exr (the layout of `--debug
 volume-axes`, 0 where no pixel reads a slot). `lpv compare OUT REFERENCE` scores it as it scores
@@ -75,15 +75,22 @@ def taps(q, p, n, origin, h, res):
     idx = np.zeros((len(q), 8), dtype=np.int64)
     w = np.zeros((len(q), 8))
     kept = np.zeros((len(q), 8), dtype=bool)
+    clear = np.ones((len(q), 8))
+    # reference::clear_of_plane: the cells a turned surface cuts, weighed by their centre's
+    # distance in front over the surface's rise across one cell.
+    an = np.abs(n)
+    rise = an.sum(axis=1) - an.max(axis=1)
     for corner in range(8):
         o = np.array([corner & 1, (corner >> 1) & 1, (corner >> 2) & 1])
         wc = np.prod(np.where(o == 1, f, 1.0 - f), axis=1)
         c = np.clip(i0 + o, 0, res - 1)
-        kept[:, corner] = np.einsum("ij,ij->i", c + 0.5 - gp, n) > 0.0
+        d = np.einsum("ij,ij->i", c + 0.5 - gp, n)
+        kept[:, corner] = d > 0.0
+        clear[:, corner] = np.where(rise > 1e-4, np.clip(d / np.where(rise > 1e-4, rise, 1.0), 0.0, 1.0), 1.0)
         idx[:, corner] = (c[:, 2] * res + c[:, 1]) * res + c[:, 0]
         w[:, corner] = wc
     plain = w.copy()
-    wk = np.where(kept, w, 0.0)
+    wk = np.where(kept, w * clear, 0.0)
     total = wk.sum(axis=1)
     any_front = kept.any(axis=1)
     out = np.where(any_front[:, None], wk / np.where(total > 0, total, 1.0)[:, None], 0.0)
@@ -133,14 +140,19 @@ def main():
     # Columns: (cell, axis, side) -> cell * 6 + 2 axis + (0 if n_axis >= 0 else 1), the lpv slot
     # order being immaterial to the fit.
     ri, ci, vals = [], [], []
+    # The lookup per axis: n_a^2 on the slot of n_a's side, and the first moment's term
+    # r = n_a (1 - |n_a|) / 2 on the + slot and -r on the - slot (docs/technique.md 5; linear in
+    # the slots before the lookup's clamp at zero, which the model leaves out).
     for axis in range(3):
-        side = np.where(n[:, axis] >= 0.0, 0, 1)
-        for corner in range(8):
-            v = w[:, corner] * n[:, axis] ** 2
-            keep = v > 0
-            ri.append(np.nonzero(keep)[0])
-            ci.append(idx[keep, corner] * 6 + 2 * axis + side[keep])
-            vals.append(v[keep])
+        na = n[:, axis]
+        r = 0.5 * na * (1.0 - np.abs(na))
+        for side, coef in ((0, np.where(na >= 0.0, na**2, 0.0) + r), (1, np.where(na < 0.0, na**2, 0.0) - r)):
+            for corner in range(8):
+                v = w[:, corner] * coef
+                keep = v != 0
+                ri.append(np.nonzero(keep)[0])
+                ci.append(idx[keep, corner] * 6 + 2 * axis + side)
+                vals.append(v[keep])
     ri, ci, vals = (np.concatenate(x) for x in (ri, ci, vals))
     axes_path = os.path.join(a.render, "volume_axes.exr")
     if os.path.exists(axes_path):
@@ -150,7 +162,7 @@ def main():
         slots = np.stack([vol_ours[s_].reshape(-1, 3) for s_ in range(6)], axis=1).reshape(-1, 3)
         reread = np.zeros((len(rows), 3))
         np.add.at(reread, ri, vals[:, None] * slots[ci])
-        reread *= A[rows] / np.pi
+        reread = np.maximum(reread, 0.0) * A[rows] / np.pi
         ours = read_rgb(os.path.join(a.render, "indirect.exr")).reshape(-1, 3)[rows]
         y = lambda c: c @ np.array([0.2126, 0.7152, 0.0722])
         diff = np.abs(y(reread) - y(ours))

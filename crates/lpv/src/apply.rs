@@ -196,9 +196,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_edge_tolerance_is_the_reference_s() {
-        let want = format!("const EDGE_TOLERANCE_CELLS: f32 = {};", crate::reference::EDGE_TOLERANCE_CELLS);
-        assert!(include_str!("apply.wgsl").contains(&want), "apply.wgsl lacks `{want}`");
+    fn the_edge_tolerance_and_the_axis_rise_are_the_reference_s() {
+        for want in [
+            format!("const EDGE_TOLERANCE_CELLS: f32 = {};", crate::reference::EDGE_TOLERANCE_CELLS),
+            format!("const CLEAR_OF_PLANE_MIN_RISE: f32 = {};", crate::reference::CLEAR_OF_PLANE_MIN_RISE),
+        ] {
+            assert!(include_str!("apply.wgsl").contains(&want), "apply.wgsl lacks `{want}`");
+        }
     }
 
     #[test]

@@ -17,6 +17,8 @@ override CASCADED: bool = false;
 const MAX_CASCADES: u32 = 8u;
 // reference::EDGE_TOLERANCE_CELLS.
 const EDGE_TOLERANCE_CELLS: f32 = 0.01;
+// reference::CLEAR_OF_PLANE_MIN_RISE.
+const CLEAR_OF_PLANE_MIN_RISE: f32 = 0.0001;
 // Read the sweep's irradiance by axis (cube, ring_cube) instead of the SH volumes' irradiance
 // (reference::axis_irradiance).
 override CUBE: bool = false;
@@ -178,8 +180,16 @@ fn taps(q: vec3<f32>, s: vec3<f32>, n: vec3<f32>) -> Taps {
     let w_hi = wxy * f.z;
     let b_lo = d_lo <= vec4<f32>(0.0);
     let b_hi = d_hi <= vec4<f32>(0.0);
-    let unseen_lo = select(w_lo, vec4<f32>(0.0), b_lo);
-    let unseen_hi = select(w_hi, vec4<f32>(0.0), b_hi);
+    // The cells a turned surface cuts (reference::clear_of_plane): weighed by their centre's
+    // distance in front over the surface's rise across one cell, r.
+    let an = abs(n);
+    let r = an.x + an.y + an.z - max(an.x, max(an.y, an.z));
+    var unseen_lo = select(w_lo, vec4<f32>(0.0), b_lo);
+    var unseen_hi = select(w_hi, vec4<f32>(0.0), b_hi);
+    if r > CLEAR_OF_PLANE_MIN_RISE {
+        unseen_lo = w_lo * clamp(d_lo / r, vec4<f32>(0.0), vec4<f32>(1.0));
+        unseen_hi = w_hi * clamp(d_hi / r, vec4<f32>(0.0), vec4<f32>(1.0));
+    }
     var kept_lo = unseen_lo;
     var kept_hi = unseen_hi;
     // No cell in front (a surface on the volume's face, facing out of it): nothing.
@@ -260,11 +270,20 @@ fn cube_read(v: texture_3d<f32>, t: Taps, slot: u32) -> vec3<f32> {
 }
 
 // The irradiance on normal n from a texture of irradiance by axis (reference::axis_irradiance):
-// sum over the axes of n_i^2 times the slab of n_i's sign.
+// sum over the axes of n_i^2 times the slab of n_i's sign, plus 1/2 sum_i D_i n_i (1 - |n_i|)
+// with D_i = E(+e_i) - E(-e_i) (exact for radiance linear in direction), clamped at zero.
 fn cube_irradiance(v: texture_3d<f32>, t: Taps, n: vec3<f32>) -> Lookup {
-    let s = vec3<u32>(n < vec3<f32>(0.0));
+    let s = n < vec3<f32>(0.0);
     let q = n * n;
-    let e = max(q.x * cube_read(v, t, s.x) + q.y * cube_read(v, t, 2u + s.y) + q.z * cube_read(v, t, 4u + s.z), vec3<f32>(0.0));
+    let r = 0.5 * n * (vec3<f32>(1.0) - abs(n));
+    let px = cube_read(v, t, 0u);
+    let mx = cube_read(v, t, 1u);
+    let py = cube_read(v, t, 2u);
+    let my = cube_read(v, t, 3u);
+    let pz = cube_read(v, t, 4u);
+    let mz = cube_read(v, t, 5u);
+    let blend = q.x * select(px, mx, s.x) + q.y * select(py, my, s.y) + q.z * select(pz, mz, s.z);
+    let e = max(blend + r.x * (px - mx) + r.y * (py - my) + r.z * (pz - mz), vec3<f32>(0.0));
     return Lookup(e, dot(e, LUMINANCE));
 }
 

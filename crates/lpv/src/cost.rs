@@ -11,7 +11,7 @@
 //! The element sizes of the technique's own buffers are [`Elements`], in one place: when a pass
 //! changes its storage, [`Elements::of`] changes with it.
 
-use crate::{PropagationScheme, Settings};
+use crate::{LookupBasis, PropagationScheme, Settings, Transport};
 
 /// Bytes one pass moves and the floating-point operations it does, per frame (summed over
 /// lights for the passes that run once per light).
@@ -401,20 +401,28 @@ pub fn sweep(c: &CostInputs) -> PassCost {
 }
 
 /// `lpv.apply`: every pixel's depth, normal and albedo read once and its radiance written
-/// once; the three volume textures read once (and the luminance volume with the dampening).
-/// Arithmetic per pixel: its position (texel_ndc, unprojection), the volume coordinate (3
-/// subtracts, 3 divides), the normal's normalization, one irradiance lookup (the coordinate
-/// again; three cosine lobes and dot products, 3 x 10; the clamps, 3), the luminance, the
-/// albedo product (6); with dampening two luminance lookups with their offset points (3 FMA
-/// each; one lobe and dot, 10) and the factor (4).
+/// once; the three volume textures read once (and the luminance volume with the dampening), or
+/// with [`LookupBasis::Axes`] the irradiance by axis's six slabs instead of the three. Arithmetic
+/// per pixel: its position (texel_ndc, unprojection), the volume coordinate (3 subtracts, 3
+/// divides), the normal's normalization, one irradiance lookup (the coordinate again; three
+/// cosine lobes and dot products, 3 x 10, or by axis the first moment's three coefficients, 9,
+/// and per channel the blend and the first moment's term over the six slabs, 15; the clamps,
+/// 3), the luminance, the albedo product (6); with dampening two luminance lookups with their
+/// offset points (3 FMA each; one lobe and dot, 10) and the factor (4).
 pub fn apply(c: &CostInputs) -> PassCost {
     let e = &c.elements;
     let pixels = c.width as u64 * c.height as u64;
     let [d, n, a] = c.texels.gbuffer;
-    let textures = if c.settings.dampening { 4 } else { 3 };
+    let axes = c.settings.lookup_basis == LookupBasis::Axes && c.settings.transport == Transport::Sweep;
+    let textures = match (axes, c.settings.dampening) {
+        (true, false) => 6,
+        (true, true) => 7,
+        (false, false) => 3,
+        (false, true) => 4,
+    };
     let read = pixels * (d + n + a) + textures * cells(c) * e.volume_texel;
     let written = pixels * e.indirect_texel;
-    let lookup = 6 + 3 * (3 + DOT4) + 3;
+    let lookup = if axes { 6 + 9 + 3 * 15 + 3 } else { 6 + 3 * (3 + DOT4) + 3 };
     let mut per_pixel = TEXEL_NDC + UNPROJECT + 6 + NORMALIZE3 + lookup + DOT3 + 6;
     if c.settings.dampening {
         per_pixel += 2 * (6 + 3 * 2 + 3 + DOT4) + 4;
@@ -515,6 +523,15 @@ mod tests {
         assert_eq!(none.bytes_written, 3 * n3 * 16 + 4 * n3 * 8);
         assert_eq!(none.flops, 0);
         // No dampening (the default): fewer lookups.
+        // The irradiance by axis (the default with the sweep) reads six slabs, two SH bands three
+        // textures.
+        let sh = apply(&inputs(Settings { lookup_basis: LookupBasis::Sh, ..Settings::default() }));
+        let by_axis = apply(&inputs(Settings {
+            lookup_basis: LookupBasis::Axes,
+            transport: Transport::Sweep,
+            ..Settings::default()
+        }));
+        assert!(by_axis.bytes_read > sh.bytes_read && by_axis.flops > sh.flops);
         let plain = apply(&inputs(Settings::default()));
         assert!(plain.flops < apply(&inputs(Settings { dampening: true, ..Settings::default() })).flops);
         // No temporal jitter: no history read and written.

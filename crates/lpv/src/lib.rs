@@ -151,7 +151,9 @@ pub struct Settings {
     /// it and a plain trilinear read half a cell in front blends it half in: how much light a
     /// surface got depended on where it lay in its cell (a wall's light on the floor beside it
     /// fell to 0.55x to 0.7x where the floor crossed the middle of its cells, docs/technique.md
-    /// section 5). On by default; off in [`Preset::Paper`] (the paper's plain trilinear lookup).
+    /// section 5). The cells a turned surface cuts are weighed down as their centres near its
+    /// plane (`reference::clear_of_plane`), so the read does not step along the surface. On by
+    /// default; off in [`Preset::Paper`] (the paper's plain trilinear lookup).
     pub lookup_in_front: bool,
     /// With [`Settings::lookup_in_front`] and the geometry volume: each cell the lookup reads is
     /// weighed by the transmittance of the surfaces between the lookup point and the cell's
@@ -226,9 +228,10 @@ pub enum LookupBasis {
     #[default]
     Sh,
     /// The irradiance on the six axis normals, summed by [`Transport::Sweep`] from its bins'
-    /// radiance with the exact clamped cosine (the ambient cube), and blended by the squares of
-    /// the normal's components. Exact on axis normals for the bins' light, never negative; light
-    /// leaving a surface adds nothing to it. The sweep's only.
+    /// radiance with the exact clamped cosine (the ambient cube), blended by the squares of the
+    /// normal's components with the term of its first moment (`reference::axis_irradiance`).
+    /// Exact on axis normals for the bins' light and on every normal for radiance linear in
+    /// direction, never negative; light leaving a surface adds nothing to it. The sweep's only.
     Axes,
 }
 

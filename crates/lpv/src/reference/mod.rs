@@ -144,17 +144,21 @@ fn cell_index(resolution: u32, c: IVec3) -> Option<usize> {
 }
 
 /// The irradiance on a surface with unit normal `n` from a cell's (or a read's) irradiance by
-/// axis: `sum_i n_i^2 E(sign(n_i) e_i)`. Exact on the axis normals; for a uniform radiance exact
-/// on every normal (`sum n_i^2 = 1`); for light from one direction `w` off the axes it blends
-/// the axes' clamped cosines (docs/technique.md, "The irradiance by axis"). Never negative
-/// where the slots are not.
+/// axis (docs/technique.md, "The irradiance by axis"): the blend of the slots on `n`'s side,
+/// `sum_i n_i^2 E(s_i e_i)` (`s_i` the sign of `n_i`), plus what the blend misses of the
+/// slots' first moment, `1/2 sum_i D_i n_i (1 - |n_i|)` with `D_i = E(+e_i) - E(-e_i)`. Exact on
+/// the axis normals (the term vanishes there) for any light, and on every normal for radiance
+/// linear in direction, `L(w) = a + b . w` (uniform light and any first moment: what two SH
+/// bands hold), whose slots the blend alone reads `(2 pi / 3) sum_i b_i n_i (1 - |n_i|)` wrong.
+/// Clamped at zero (light from behind a normal off the axes can read slightly negative).
 pub fn axis_irradiance(cube: &[[f64; 3]; 6], n: DVec3) -> DVec3 {
+    let slot = |axis: usize, positive: bool| DVec3::from_array(cube[axis_slot(axis, positive)]);
     let mut e = DVec3::ZERO;
     for axis in 0..3 {
-        let slot = &cube[axis_slot(axis, n[axis] >= 0.0)];
-        e += n[axis] * n[axis] * DVec3::from_array(*slot);
+        let d = slot(axis, true) - slot(axis, false);
+        e += n[axis] * n[axis] * slot(axis, n[axis] >= 0.0) + 0.5 * n[axis] * (1.0 - n[axis].abs()) * d;
     }
-    e
+    e.max(DVec3::ZERO)
 }
 
 /// Where a surfel's VPL is injected: moved off its surface so that it lands in a cell in front
@@ -376,7 +380,11 @@ fn read_taps_seen(
         let c = (IVec3::new(i0.x as i32, i0.y as i32, i0.z as i32) + o).clamp(IVec3::ZERO, top);
         let kept = front.is_none_or(|(p, n)| (c.as_dvec3() + DVec3::splat(0.5) - grid.grid_from_world(p)).dot(n) > 0.0);
         any_in_front |= kept;
-        let w = if kept { w } else { 0.0 };
+        let w = match front {
+            _ if !kept => 0.0,
+            Some((p, n)) => w * clear_of_plane((c.as_dvec3() + DVec3::splat(0.5) - grid.grid_from_world(p)).dot(n), n),
+            None => w,
+        };
         unseen[corner] = w;
         total_unseen += w;
         let w = match (front, surfaces) {
@@ -401,6 +409,29 @@ fn read_taps_seen(
     }
     taps
 }
+
+/// The weight (0 to 1) the in-front read gives a cell whose centre lies `d` cells in front of a
+/// surface with unit normal `n`, on top of its trilinear one (docs/technique.md 5, "The cells a
+/// turned surface cuts"): `min(1, d / r)` with `r = |n_x| + |n_y| + |n_z| - max_i |n_i|`, the
+/// rise along `n`, over the one cell by which the geometry volume's faces reach across (the
+/// four geometry cells around a face), of a surface turned from its main axis. A cell nearer
+/// than that has faces its own surface blocks though its centre is in front, so its light
+/// depends on where the surface cuts it; the weight falls to 0 as its centre nears the plane,
+/// where the rule drops it, so the read no longer jumps as a centre crosses the plane. 1 on
+/// axis normals (`r = 0`), whose faces the rule already keeps clear.
+pub fn clear_of_plane(d: f64, n: DVec3) -> f64 {
+    let a = n.abs();
+    let r = a.x + a.y + a.z - a.max_element();
+    if r > CLEAR_OF_PLANE_MIN_RISE {
+        (d / r).clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
+}
+
+/// Below this rise (cells) a normal counts as an axis in [`clear_of_plane`] (the GPU's f32
+/// normals of axis-aligned surfaces are off by about 1e-7).
+pub const CLEAR_OF_PLANE_MIN_RISE: f64 = 1e-4;
 
 /// An SH volume read with `taps`.
 fn read_sh(g: &ShGrid, taps: &[(usize, f64); 8]) -> [Sh4; 3] {
@@ -638,6 +669,16 @@ mod axis_tests {
         })
     }
 
+    /// A direction uniform on the sphere (rejection from the cube).
+    fn random_unit(rng: &mut impl Rng) -> DVec3 {
+        loop {
+            let v = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            if v.length_squared() > 1e-6 && v.length_squared() <= 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+
     #[test]
     fn the_axis_lookup_is_exact_on_the_axes_and_for_uniform_light() {
         let mut rng = rand::rngs::StdRng::seed_from_u64(3);
@@ -657,6 +698,37 @@ mod axis_tests {
             // Light leaving a surface (travelling along its normal) adds nothing to it.
             assert_eq!(axis_irradiance(&beam(n, 1.0), n), DVec3::ZERO);
         }
+    }
+
+    /// Radiance linear in direction, `L(w) = a + b . w` (`|b| <= a`): a surface facing `m`
+    /// receives `pi a - (2 pi / 3) b . m` (`int w max(0, -w . m) dw = -(2 pi / 3) m`), so its
+    /// slots are that on the axes, and the lookup gives it on every normal. The blend alone
+    /// (without the first moment's term) misses it off the axes.
+    #[test]
+    fn the_axis_lookup_is_exact_for_radiance_linear_in_direction() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let mut unit = || random_unit(&mut rng);
+        let mut worst_blend: f64 = 0.0;
+        for i in 0..500 {
+            let a = 1.0 + (i % 7) as f64 * 0.3;
+            let b = unit() * a * ((i % 5) as f64 / 4.0);
+            let n = unit();
+            let e = |m: DVec3| PI * a - 2.0 * PI / 3.0 * b.dot(m);
+            let cube: [[f64; 3]; 6] = std::array::from_fn(|s| {
+                let m = DVec3::AXES[s / 2] * if s % 2 == 0 { 1.0 } else { -1.0 };
+                [e(m), 0.5 * e(m), 0.0]
+            });
+            let got = axis_irradiance(&cube, n);
+            assert!(
+                (got.x - e(n)).abs() < 1e-9 * e(n) && (got.y - 0.5 * e(n)).abs() < 1e-9 * e(n),
+                "{n}: {got} against {}",
+                e(n)
+            );
+            assert_eq!(got.z, 0.0);
+            let blend: f64 = (0..3).map(|k| n[k] * n[k] * e(DVec3::AXES[k] * n[k].signum())).sum();
+            worst_blend = worst_blend.max((blend - e(n)).abs() / e(n));
+        }
+        assert!(worst_blend > 0.05, "the blend alone is off by {worst_blend}");
     }
 
     /// A wall on the volume's face is lit whichever side of it rounding puts a pixel, within
@@ -711,20 +783,16 @@ mod axis_tests {
 
     /// The figures docs/technique.md 5 gives for normals off the axes, over 200 000 random
     /// (normal, beam) pairs: the mean absolute error over the mean exact irradiance by axis
-    /// (0.44), for the clamped and unclamped two-band read (0.38, 0.50), and the mean a beam
-    /// from behind gives (0.062 by axis, 0.0007 from two bands); a beam along a normal 45
-    /// degrees from two axes reads 0.707 of itself.
+    /// (0.295; 0.436 from the blend alone, without the first moment's term), for the clamped and
+    /// unclamped two-band read (0.38, 0.50), and the mean a beam from behind gives (0.049 by
+    /// axis, 0.062 from the blend alone, 0.0007 from two bands); a beam along a normal 45 degrees
+    /// from two axes reads `(2 + sqrt 2) / 4 = 0.854` of itself (the blend alone 0.707).
     #[test]
     fn the_axis_lookup_off_the_axes_against_two_bands() {
         let mut rng = rand::rngs::StdRng::seed_from_u64(1);
-        let mut unit = || loop {
-            let v = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
-            if v.length_squared() > 1e-6 && v.length_squared() <= 1.0 {
-                return v.normalize();
-            }
-        };
-        let (mut exact, mut axes, mut sh, mut clamped) = (0.0, 0.0, 0.0, 0.0);
-        let (mut behind, mut behind_axes, mut behind_sh) = (0usize, 0.0, 0.0);
+        let mut unit = || random_unit(&mut rng);
+        let (mut exact, mut axes, mut blend, mut sh, mut clamped) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut behind, mut behind_axes, mut behind_blend, mut behind_sh) = (0usize, 0.0, 0.0, 0.0);
         let count = 200_000;
         for _ in 0..count {
             let (n, w) = (unit(), unit());
@@ -734,28 +802,66 @@ mod axis_tests {
                 [(-w.dot(m)).max(0.0); 3]
             });
             let a = axis_irradiance(&cube, n).x;
+            let b: f64 = (0..3).map(|k| n[k] * n[k] * cube[axis_slot(k, n[k] >= 0.0)][0]).sum();
             let two = 0.25 - 0.5 * w.dot(n);
             exact += e;
             axes += (a - e).abs();
+            blend += (b - e).abs();
             sh += (two - e).abs();
             clamped += (two.max(0.0) - e).abs();
             if e == 0.0 {
                 behind += 1;
                 behind_axes += a;
+                behind_blend += b;
                 behind_sh += two;
             }
         }
-        let (axes, sh, clamped) = (axes / exact, sh / exact, clamped / exact);
-        let (behind_axes, behind_sh) = (behind_axes / behind as f64, behind_sh / behind as f64);
-        println!("error by axis {axes:.3}, two bands {sh:.3} ({clamped:.3} clamped); from behind {behind_axes:.4} and {behind_sh:.4}");
-        assert!((axes - 0.436).abs() < 0.01 && (clamped - 0.377).abs() < 0.01 && (sh - 0.502).abs() < 0.01);
-        assert!((behind_axes - 0.0624).abs() < 0.003 && behind_sh.abs() < 0.003);
+        let (axes, blend, sh, clamped) = (axes / exact, blend / exact, sh / exact, clamped / exact);
+        let behind = behind as f64;
+        let (behind_axes, behind_blend, behind_sh) = (behind_axes / behind, behind_blend / behind, behind_sh / behind);
+        println!(
+            "error by axis {axes:.3} (blend alone {blend:.3}), two bands {sh:.3} ({clamped:.3} clamped); \
+             from behind {behind_axes:.4} ({behind_blend:.4}) and {behind_sh:.4}"
+        );
+        assert!((axes - 0.295).abs() < 0.01 && (blend - 0.436).abs() < 0.01);
+        assert!((clamped - 0.377).abs() < 0.01 && (sh - 0.502).abs() < 0.01);
+        assert!(
+            (behind_axes - 0.049).abs() < 0.003 && (behind_blend - 0.0624).abs() < 0.003 && behind_sh.abs() < 0.003
+        );
         let n = DVec3::new(1.0, 1.0, 0.0).normalize();
         let along = std::array::from_fn(|s| {
             let m = DVec3::AXES[s / 2] * if s % 2 == 0 { 1.0 } else { -1.0 };
             [(n.dot(m)).max(0.0); 3]
         });
-        assert!((axis_irradiance(&along, n).x - 0.5f64.sqrt()).abs() < 1e-12);
+        assert!((axis_irradiance(&along, n).x - (2.0 + 2f64.sqrt()) / 4.0).abs() < 1e-12);
+    }
+
+    /// The in-front read is continuous in where a turned surface lies: moving the surface across
+    /// the plane through a cell's centre changes the read by as little as moving it elsewhere
+    /// (the weight falls to 0 there, `clear_of_plane`); on axis normals the weight is 1.
+    #[test]
+    fn the_read_in_front_of_a_turned_surface_does_not_jump() {
+        let grid = GridPlacement { origin: glam::Vec3::ZERO, cell_size: 1.0, resolution: 6 };
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let mut g = ShGrid::zeros(6);
+        for c in &mut g.cells {
+            c[0][0] = rng.random_range(0.0..1.0);
+        }
+        assert_eq!(clear_of_plane(0.01, DVec3::X), 1.0);
+        assert!((clear_of_plane(0.01, DVec3::new(0.0, -0.6, 0.8)) - 0.01 / 0.6).abs() < 1e-12);
+        let n = DVec3::new(0.3, 0.9, 0.2).normalize();
+        let read = |p: DVec3| sample_in_front(&g, &grid, lookup_point(p, n, 1.0, 0.5), p, n)[0][0];
+        // A surface point whose plane passes through the centre of cell (3, 3, 3), then moved by
+        // +-1e-6 cells along the normal: the cell goes from in front to behind.
+        let p = DVec3::splat(3.5) + DVec3::new(0.1, 0.0, -0.4).cross(n).normalize() * 0.2;
+        assert!((p - DVec3::splat(3.5)).dot(n).abs() < 1e-12);
+        let (a, b) = (read(p - n * 1e-6), read(p + n * 1e-6));
+        assert!((a - b).abs() < 1e-4, "the read jumps from {a} to {b}");
+        // Without the weight (all kept cells at their trilinear weight) it would jump.
+        let q = lookup_point(p, n, 1.0, 0.5);
+        let taps = read_taps(6, &grid, q, None);
+        let centre = cell_index(6, IVec3::splat(3)).unwrap();
+        assert!(taps.iter().any(|&(i, w)| i == centre && w > 0.1), "the test's cell is one the read weighs");
     }
 
     #[test]
