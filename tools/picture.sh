@@ -2,8 +2,9 @@
 # The picture a person sees (issue 23): every scene with a path-traced reference, rendered with
 # the given technique arguments and scored by `lpv compare` (energy, MAE, FLIP of the picture,
 # FLIP of the scaled indirect light, band-pass error; cornell_sun with its second reference as
-# the noise floor). One line per scene; the last three (thin-wall's room A, the atrium's
-# courtyard, the room lit through its roof) are held out: nothing was tuned on them.
+# the noise floor). One line per scene; the last four (thin-wall's room A, the atrium's
+# courtyard, the room lit through its roof, the same room with its box and pillar turned) are
+# held out: nothing was tuned on them.
 #   tools/picture.sh NAME [lpv render arguments...]   -> out/picture/NAME/<scene>/, a table on stdout
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -41,4 +42,5 @@ row cornell-spot tools/reference/cornell-spot 320 180 cornell-spot "$@"
 row cornell-point tools/reference/cornell-point 320 180 cornell-point "$@"
 row thin-wall-a tools/reference/thin-wall-a 320 180 thin-wall --camera 0 "$@"
 row roof-room tools/reference/roof-room 320 180 tools/reference/scenes/roof_room.gltf "$@"
+row roof-room-turned tools/reference/roof-room-turned 320 180 tools/reference/scenes/roof_room_turned.gltf "$@"
 row atrium-courtyard tools/reference/atrium-courtyard 320 180 atrium --camera 0 "$@"

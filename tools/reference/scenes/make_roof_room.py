@@ -11,8 +11,13 @@ grids of quads (the ceiling without its middle one: the opening) and each wall t
 all on the same cuts, so that surfaces meet on shared vertices: no camera inside sees the
 background through a seam, and nothing reaches outside the room.
 
-Run from the repository root: python3 tools/reference/scenes/make_roof_room.py
+Run from the repository root: python3 tools/reference/scenes/make_roof_room.py [--turned]
 The file it writes is committed beside it; run again only to change the scene.
+
+--turned writes roof_room_turned.gltf instead: the same room with the box turned 25 degrees
+and the pillar 40 degrees about their vertical axes (issue 23: a held-out scene whose surfaces
+do not all face along the volume's axes; the built-in boxes' 17-degree blocks were the only
+such surfaces the lookup was tried on).
 """
 
 import base64
@@ -20,6 +25,7 @@ import json
 import math
 import os
 import struct
+import sys
 
 W, H, D = 6.0, 3.0, 4.0  # x, y (up), z
 HOLE_X = (2.0, 4.0)
@@ -57,20 +63,32 @@ def normalize(a):
     return tuple(x / length for x in a)
 
 
-def box_quads(lo, hi):
-    """The five visible faces of a box standing on the floor (no bottom), outward normals."""
+def box_quads(lo, hi, turn_deg=0.0):
+    """The five visible faces of a box standing on the floor (no bottom), outward normals,
+    turned by turn_deg about the vertical through its centre."""
     (x0, y0, z0), (x1, y1, z1) = lo, hi
     sx, sy, sz = x1 - x0, y1 - y0, z1 - z0
-    return [
+    quads = [
         quad((x0, y1, z0), (0, 0, sz), (sx, 0, 0)),  # top, +y
         quad((x0, y0, z1), (sx, 0, 0), (0, sy, 0)),  # front, +z
         quad((x1, y0, z0), (-sx, 0, 0), (0, sy, 0)),  # back, -z
         quad((x1, y0, z1), (0, 0, -sz), (0, sy, 0)),  # right, +x
         quad((x0, y0, z0), (0, 0, sz), (0, sy, 0)),  # left, -x
     ]
+    c, s = math.cos(math.radians(turn_deg)), math.sin(math.radians(turn_deg))
+    cx, cz = (x0 + x1) / 2, (z0 + z1) / 2
+
+    def turn(v, about=True):
+        x, y, z = v
+        if about:
+            x, z = x - cx, z - cz
+        x, z = c * x + s * z, -s * x + c * z
+        return (x + cx, y, z + cz) if about else (x, y, z)
+
+    return [([turn(v) for v in p], turn(n, about=False)) for p, n in quads]
 
 
-def meshes():
+def meshes(turned=False):
     out = {}
     # One set of cuts for every surface, so that where two surfaces meet they share the edge's
     # vertices (no T-junction: the rasterizer leaves no pixel of the seam uncovered) and nothing
@@ -91,8 +109,8 @@ def meshes():
     out["left_wall"] = [quad((0, 0, zs[j + 1]), (0, 0, zs[j] - zs[j + 1]), up) for j in range(3)]  # x = 0, +x
     out["right_wall"] = [quad((W, 0, zs[j]), (0, 0, zs[j + 1] - zs[j]), up) for j in range(3)]  # x = W, -x
     # Furniture standing on the floor (its bottom 1 cm below, into the floor).
-    out["box"] = box_quads((0.8, -0.01, 2.5), (2.0, 0.9, 3.4))
-    out["pillar"] = box_quads((4.3, -0.01, 0.6), (5.0, 2.2, 1.3))
+    out["box"] = box_quads((0.8, -0.01, 2.5), (2.0, 0.9, 3.4), 25.0 if turned else 0.0)
+    out["pillar"] = box_quads((4.3, -0.01, 0.6), (5.0, 2.2, 1.3), 40.0 if turned else 0.0)
     return out
 
 
@@ -126,6 +144,7 @@ def sun_quaternion(azimuth_deg, elevation_deg):
 
 
 def main():
+    turned = "--turned" in sys.argv[1:]
     blob = bytearray()
     views, accessors, gl_meshes, nodes, materials = [], [], [], [], []
     names = list(MATERIALS)
@@ -134,7 +153,7 @@ def main():
         materials.append({"name": name, "doubleSided": True,
                           "pbrMetallicRoughness": {"baseColorFactor": [r, g, b, 1.0], "metallicFactor": 0.0,
                                                    "roughnessFactor": 1.0}})
-    for index, (name, quads) in enumerate(meshes().items()):
+    for index, (name, quads) in enumerate(meshes(turned).items()):
         pos, nrm, idx = [], [], []
         for p, n in quads:
             base = len(pos)
@@ -177,7 +196,8 @@ def main():
         "buffers": [{"byteLength": len(blob),
                      "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(blob)).decode()}],
     }
-    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "roof_room.gltf")
+    name = "roof_room_turned.gltf" if turned else "roof_room.gltf"
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), name)
     with open(path, "w") as f:
         json.dump(doc, f, indent=1)
     print(f"wrote {path}")
