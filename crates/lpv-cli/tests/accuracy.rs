@@ -183,15 +183,20 @@ fn spot_and_point_lit_boxes_against_their_references() {
 /// with it and without the surfaces 1.003 and 15.7 %, 0.990 and 22.5 %, 1.080 and
 /// 28.7 %; read from two SH bands 0.897 and 20.7 %, 0.924 and 21.8 %,
 /// 1.055 and 38.2 %; the last 0.672 and 80.7 % before a lit roof's light stopped crossing the
-/// roof).
+/// roof). The same room with its box and pillar turned (docs/results.md, "The first moment of
+/// the irradiance by axis"): 0.960 and 18.7 % (0.955 and 19.4 % before the first moment's term).
 #[test]
 fn held_out_scenes_against_their_references() {
-    let roof = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tools/reference/scenes/roof_room.gltf");
-    let roof = roof.to_str().unwrap();
+    let scene = |file: &str| {
+        let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tools/reference/scenes").join(file);
+        p.to_str().unwrap().to_string()
+    };
+    let (roof, turned) = (scene("roof_room.gltf"), scene("roof_room_turned.gltf"));
     for (name, args, energy, mae) in [
         ("thin-wall-a", vec!["thin-wall", "--camera", "0"], 0.978, 0.156),
         ("atrium-courtyard", vec!["atrium", "--camera", "0"], 1.005, 0.198),
-        ("roof-room", vec![roof], 0.978, 0.188),
+        ("roof-room", vec![roof.as_str()], 0.978, 0.188),
+        ("roof-room-turned", vec![turned.as_str()], 0.960, 0.187),
     ] {
         let m = render_and_compare(name, &args, &builtin_reference(name));
         let e = m["indirect"]["energy"]["luminance"].as_f64().unwrap();
