@@ -270,20 +270,21 @@ fn cube_read(v: texture_3d<f32>, t: Taps, slot: u32) -> vec3<f32> {
 }
 
 // The irradiance on normal n from a texture of irradiance by axis (reference::axis_irradiance):
-// sum over the axes of n_i^2 times the slab of n_i's sign, plus 1/2 sum_i D_i n_i (1 - |n_i|)
-// with D_i = E(+e_i) - E(-e_i) (exact for radiance linear in direction), clamped at zero.
+// sum over the axes of n_i^2 times the slab a_i of n_i's sign, plus the first moment's term
+// 1/2 sum_i D_i n_i (1 - |n_i|) (exact for radiance linear in direction), clamped at zero. With
+// o_i the opposite slab, D_i n_i = |n_i| (a_i - o_i); on an axis normal every |n_i| (1 - |n_i|)
+// is 0 and the opposite slabs are not read.
 fn cube_irradiance(v: texture_3d<f32>, t: Taps, n: vec3<f32>) -> Lookup {
-    let s = n < vec3<f32>(0.0);
-    let q = n * n;
-    let r = 0.5 * n * (vec3<f32>(1.0) - abs(n));
-    let px = cube_read(v, t, 0u);
-    let mx = cube_read(v, t, 1u);
-    let py = cube_read(v, t, 2u);
-    let my = cube_read(v, t, 3u);
-    let pz = cube_read(v, t, 4u);
-    let mz = cube_read(v, t, 5u);
-    let blend = q.x * select(px, mx, s.x) + q.y * select(py, my, s.y) + q.z * select(pz, mz, s.z);
-    let e = max(blend + r.x * (px - mx) + r.y * (py - my) + r.z * (pz - mz), vec3<f32>(0.0));
+    let s = vec3<u32>(n < vec3<f32>(0.0));
+    let an = abs(n);
+    let a = array<vec3<f32>, 3>(cube_read(v, t, s.x), cube_read(v, t, 2u + s.y), cube_read(v, t, 4u + s.z));
+    var e = an.x * an.x * a[0] + an.y * an.y * a[1] + an.z * an.z * a[2];
+    let r = 0.5 * an * (vec3<f32>(1.0) - an);
+    if any(r != vec3<f32>(0.0)) {
+        e += r.x * (a[0] - cube_read(v, t, 1u - s.x)) + r.y * (a[1] - cube_read(v, t, 3u - s.y))
+            + r.z * (a[2] - cube_read(v, t, 5u - s.z));
+    }
+    e = max(e, vec3<f32>(0.0));
     return Lookup(e, dot(e, LUMINANCE));
 }
 

@@ -402,7 +402,8 @@ pub fn sweep(c: &CostInputs) -> PassCost {
 
 /// `lpv.apply`: every pixel's depth, normal and albedo read once and its radiance written
 /// once; the three volume textures read once (and the luminance volume with the dampening), or
-/// with [`LookupBasis::Axes`] the irradiance by axis's six slabs instead of the three. Arithmetic
+/// with [`LookupBasis::Axes`] the irradiance by axis's six slabs instead of the three (the
+/// opposite three only for normals off the axes). Arithmetic
 /// per pixel: its position (texel_ndc, unprojection), the volume coordinate (3 subtracts, 3
 /// divides), the normal's normalization, one irradiance lookup (the coordinate again; three
 /// cosine lobes and dot products, 3 x 10, or by axis the first moment's three coefficients, 9,
@@ -414,12 +415,7 @@ pub fn apply(c: &CostInputs) -> PassCost {
     let pixels = c.width as u64 * c.height as u64;
     let [d, n, a] = c.texels.gbuffer;
     let axes = c.settings.lookup_basis == LookupBasis::Axes && c.settings.transport == Transport::Sweep;
-    let textures = match (axes, c.settings.dampening) {
-        (true, false) => 6,
-        (true, true) => 7,
-        (false, false) => 3,
-        (false, true) => 4,
-    };
+    let textures = if axes { 6 } else { 3 } + c.settings.dampening as u64;
     let read = pixels * (d + n + a) + textures * cells(c) * e.volume_texel;
     let written = pixels * e.indirect_texel;
     let lookup = if axes { 6 + 9 + 3 * 15 + 3 } else { 6 + 3 * (3 + DOT4) + 3 };
