@@ -101,6 +101,7 @@ impl Apply {
                 util::texture(15, filterable, d3),
                 util::texture(16, filterable, d3),
                 util::storage(17, true),
+                util::uniform(18),
             ],
         );
         let constants = [
@@ -142,6 +143,7 @@ impl Apply {
             &self.layout,
             &[
                 (0, self.params.as_entire_binding()),
+                (18, self.params.as_entire_binding()),
                 (1, wgpu::BindingResource::TextureView(gbuffer.depth)),
                 (2, wgpu::BindingResource::TextureView(gbuffer.normal)),
                 (3, wgpu::BindingResource::TextureView(gbuffer.albedo)),

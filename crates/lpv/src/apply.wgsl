@@ -42,7 +42,10 @@ struct ApplyParams {
     palette: vec4<f32>,
 }
 
-@group(0) @binding(0) var<storage, read> params: ApplyParams;
+// Read only for the values that alone steer a branch (index, count, debug); every other value
+// from `params`, the same buffer bound as a uniform buffer (lpv::util::uniform).
+@group(0) @binding(0) var<storage, read> steer: ApplyParams;
+@group(0) @binding(18) var<uniform> params: ApplyParams;
 @group(0) @binding(1) var depth: texture_depth_2d;
 @group(0) @binding(2) var normal: texture_2d<f32>;
 @group(0) @binding(3) var albedo: texture_2d<f32>;
@@ -366,7 +369,7 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     var radiance = vec3<f32>(0.0);
-    if CASCADED && params.index > 0u {
+    if CASCADED && steer.index > 0u {
         radiance = textureLoad(finer, id.xy, 0).rgb;
     }
     let d = textureLoad(depth, id.xy, 0);
@@ -383,16 +386,16 @@ fn apply(@builtin(global_invocation_id) id: vec3<u32>) {
             var ring = 0.0;
             if CASCADED {
                 var rest = 1.0;
-                for (var j = 0u; j < params.index; j++) {
+                for (var j = 0u; j < steer.index; j++) {
                     rest *= 1.0 - cascade_coverage(p, params.boxes[j], f32(params.grid.resolution), params.band);
                 }
                 own = rest;
-                if params.index + 1u < params.count {
-                    own *= cascade_coverage(p, params.boxes[params.index], f32(params.grid.resolution), params.band);
+                if steer.index + 1u < steer.count {
+                    own *= cascade_coverage(p, params.boxes[steer.index], f32(params.grid.resolution), params.band);
                 }
                 ring = 1.0 - rest;
             }
-            if params.debug != 0u {
+            if steer.debug != 0u {
                 radiance += own * params.palette.rgb;
             } else if !CASCADED || own > 0.0 || ring > 0.0 {
                 let n = normalize(textureLoad(normal, id.xy, 0).xyz);

@@ -362,7 +362,7 @@ pub fn propagate(c: &CostInputs) -> PassCost {
 /// volume (written by each cell's first visit); every cell is visited once per
 /// face of the cube map (six times) with the face's `k^2` bins: it reads its injected SH (3 vectors) and
 /// adds to its f32 sum (read and written), and per bin reads the previous slice's state of the
-/// bin (16 bytes; the bilinear's four reads are neighbours, counted once) and with the geometry
+/// bin (12 bytes; the bilinear's four reads are neighbours, counted once) and with the geometry
 /// volume the face's unorm16 transmittance (and per visit the four straight-through
 /// transmittances of its sideways faces), and writes its own state. Arithmetic per cell and
 /// bin: the bilinear (3 channels x 3 lerps x 2), the SH accumulation (3 x 4 FMA x 2), the
@@ -387,12 +387,12 @@ pub fn sweep(c: &CostInputs) -> PassCost {
     let (transmittance, sideways) = if s.geometry_volume { (2, faces_per_visit * e.transmittance) } else { (0, 0) };
     let history = if temporal { volume * e.accumulation_sh } else { 0 };
     let read = visits * (3 * (e.injection_sh + e.accumulation_sh) + sideways)
-        + visits * bins * (16 + transmittance)
-        + border_visits * bins * 16
+        + visits * bins * (crate::sweep::STATE_BYTES + transmittance)
+        + border_visits * bins * crate::sweep::STATE_BYTES
         + volume * e.accumulation_sh
         + history;
     let written = visits * 3 * e.accumulation_sh
-        + (visits + border_visits) * bins * 16
+        + (visits + border_visits) * bins * crate::sweep::STATE_BYTES
         + cells * textures * e.volume_texel
         + history;
     let blend = if temporal { cells * (8 * 3 * 4 * 2 + 3 * 4 * 2) } else { 0 };
@@ -472,11 +472,11 @@ mod tests {
         let sweep = |k, iterations| propagate(&inputs(Settings { sweep_bins: k, iterations, ..Settings::default() }));
         assert_eq!(sweep(5, 8), sweep(5, 64));
         let (k2, k4) = (sweep(2, 32), sweep(4, 32));
-        // Per cell and bin update (six faces of k^2 bins): the state read and written, 16 B each,
+        // Per cell and bin update (six faces of k^2 bins): the state read and written, 12 B each,
         // and the transmittance (unorm16); per border cell of a slice the state alone.
         let (n, n3) = (32u64, 32u64.pow(3));
         let border = 6 * n * ((n + 2).pow(2) - n * n);
-        assert_eq!(k4.bytes() - k2.bytes(), 6 * n3 * (16 - 4) * (16 + 16 + 2) + border * (16 - 4) * (16 + 16));
+        assert_eq!(k4.bytes() - k2.bytes(), 6 * n3 * (16 - 4) * (12 + 12 + 2) + border * (16 - 4) * (12 + 12));
         assert!(k4.flops > 3 * k2.flops);
     }
 

@@ -147,7 +147,7 @@ impl Geometry {
                 util::storage(5, true),
                 util::storage(6, false),
                 util::storage(10, false),
-                util::params(11),
+                util::uniform(11),
                 util::storage(12, false),
                 util::storage(13, false),
             ],
@@ -172,7 +172,7 @@ impl Geometry {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("lpv.geometry_resolve.bin_bases"),
                 contents: bytemuck::cast_slice(&crate::sweep::bin_bases(sweep_bins.max(1))),
-                usage: wgpu::BufferUsages::STORAGE,
+                usage: wgpu::BufferUsages::UNIFORM,
             })
         };
         let resolve_bins = (sweep_bins > 0).then(|| {

@@ -87,7 +87,10 @@ struct GeometryResolveParams {
 // The plus-face bins four at a time, [axis][group of 4 bins][7] (36 bins, 9 groups per axis:
 // reference::sweep::MAX_BINS_PER_SIDE^2): the six band 0 and 2 basis functions (sh6_basis) of
 // the four bins' directions w, one vec4 each, then their 1 / (4 |w.a|); computed on the CPU.
-@group(0) @binding(11) var<storage, read> bin_bases: array<vec4<f32>, 189>;
+// A uniform buffer: lavapipe loads it once for all lanes (a storage load costs one per lane);
+// its values steer no branch, which lavapipe would otherwise compile into a variant of the
+// shader at every dispatch (lpv::util::params).
+@group(0) @binding(11) var<uniform> bin_bases: array<vec4<f32>, 189>;
 @group(0) @binding(12) var<storage, read_write> bin_transmittance: array<u32>;
 // [light cell][axis]: pack2x16unorm(plane's position within the cell, coverage); what lpv.apply
 // reads with Settings::lookup_surfaces.

@@ -124,10 +124,13 @@ pub(crate) fn transmittance_bytes(n: u32, k: u32) -> u64 {
     2 * 3 * (k * k) as u64 * (n as u64 + 1).pow(3)
 }
 
-/// Bytes of one ping-pong state buffer, `[sign][bin][(n + 2)^2]` rgb(a) f32: each slice with
-/// a border of one cell.
+/// Bytes of one bin's state in a cell: rgb f32 (sweep.wgsl `previous`, `next`).
+pub(crate) const STATE_BYTES: u64 = 12;
+
+/// Bytes of one ping-pong state buffer, `[sign][bin][(n + 2)^2]` rgb f32: each slice with a
+/// border of one cell.
 pub(crate) fn state_bytes(n: u32, k: u32) -> u64 {
-    16 * 2 * (k * k) as u64 * (n as u64 + 2).pow(2)
+    STATE_BYTES * 2 * (k * k) as u64 * (n as u64 + 2).pow(2)
 }
 
 /// The most frames the history counts as a cumulative mean of a still scene: past it, a still
@@ -259,6 +262,8 @@ impl Sweep {
                 util::storage_texture(9, crate::VOLUME_FORMAT, d3),
                 util::storage_texture(10, crate::VOLUME_FORMAT, d3),
                 util::storage(11, true),
+                // The bin table again, as a uniform buffer (sweep.wgsl `table`).
+                util::uniform(16),
             ],
         );
         let resolve_layout = util::layout(
@@ -316,7 +321,7 @@ impl Sweep {
                     bins: bin_table(k),
                     shapes: shape_table(k),
                 }),
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             })
         };
         // One step uniform per dispatch, at the adapter's dynamic-offset alignment.
@@ -366,6 +371,7 @@ impl Sweep {
                     (4, src.as_entire_binding()),
                     (5, dst.as_entire_binding()),
                     (6, transmittance.as_entire_binding()),
+                    (16, params.as_entire_binding()),
                     (7, wgpu::BindingResource::TextureView(&volume[0])),
                     (8, wgpu::BindingResource::TextureView(&volume[1])),
                     (9, wgpu::BindingResource::TextureView(&volume[2])),
@@ -509,14 +515,14 @@ impl Sweep {
     pub fn dispatch(&self, pass: &mut wgpu::ComputePass) {
         let n = self.resolution;
         // A thread per cell of a slice and its border.
-        let g = util::workgroups(n + 2, 8);
+        let g = util::workgroups((n + 2) * (n + 2), 64);
         pass.set_pipeline(&self.slice);
         for axis in 0..3 {
             for t in 0..n {
                 let offset = (self.step_stride * (axis * n + t) as u64) as u32;
                 // Slice t reads what slice t - 1 wrote (t = 0 reads nothing).
                 pass.set_bind_group(0, &self.groups[(t % 2) as usize], &[offset]);
-                pass.dispatch_workgroups(g, g, 1);
+                pass.dispatch_workgroups(g, 1, 1);
             }
         }
         self.dispatch_resolve(pass);

@@ -6,10 +6,10 @@
 // One dispatch per axis a and slice t (3 n in all, the step uniform at a dynamic offset): a
 // thread per cell (i, j) of the slice does the plus face's bins at slice t and the minus face's
 // at slice n - 1 - t. Every bin's radiance of the previous slice is read back at the bin's
-// shift by bilinear interpolation (the ping-pong state, [sign][bin][n^2] rgb), what arrives is
-// added to the cell's SH (accum, whose first write is the injected volume plus it), and what leaves, the
-// arriving radiance times the downstream face's transmittance plus the cell's own emission, is
-// written for the next slice.
+// shift by bilinear interpolation (the ping-pong state, [sign][bin][(n + 2)^2] rgb), what
+// arrives is added to the cell's SH (accum, whose first write is the injected volume plus it),
+// and what leaves, the arriving radiance times the downstream face's transmittance plus the
+// cell's own emission, is written for the next slice.
 
 // Bins per cube-face side; K^2 per face.
 override K: u32 = 4u;
@@ -74,12 +74,20 @@ fn emitted_into(l: vec4<f32>, band1: f32, basis: vec4<f32>) -> f32 {
 }
 
 @group(0) @binding(0) var<storage, read> params: SweepParams;
+// The same buffer as a uniform buffer, read only for its bin table (`bins`, `shapes`) at indices
+// that depend on the slice's axis: lavapipe loads a uniform value once for all lanes where a
+// storage load costs a load per lane (the table's reads were a quarter of lpv.propagate's time
+// there, docs/results.md). Nothing at a constant offset of it steers a branch, which lavapipe
+// would otherwise compile into a variant of the shader at every dispatch (lpv::util::params).
+@group(0) @binding(16) var<uniform> table: SweepParams;
 @group(0) @binding(1) var<storage, read> slice_step: SweepStep;
 // [channel][cell] f32 SH: the injected volume, and the sum the sweep adds to.
 @group(0) @binding(2) var<storage, read> injected: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read_write> accum: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read> previous: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read_write> next: array<vec4<f32>>;
+// The ping-pong state, three f32 per bin and cell (rgb; a load of a vec4 costs a fourth scalar
+// on a SIMD-on-CPU driver such as lavapipe, whose state reads are most of lpv.propagate's time).
+@group(0) @binding(4) var<storage, read> previous: array<f32>;
+@group(0) @binding(5) var<storage, read_write> next: array<f32>;
 // [face cell][axis][K^2] (reference::sweep::BinTransmittance), unorm16, two per u32.
 @group(0) @binding(6) var<storage, read> transmittance: array<u32>;
 // [face cell][axis][5], lpv.geometry_resolve's face transmittance: slot 0, straight through,
@@ -167,7 +175,8 @@ fn state_at(base: u32, x: i32, y: i32) -> vec3<f32> {
     if x < -1 || y < -1 || x > n || y > n {
         return vec3<f32>(0.0);
     }
-    return previous[base + u32((x + 1) + (n + 2) * (y + 1))].xyz;
+    let i = 3u * (base + u32((x + 1) + (n + 2) * (y + 1)));
+    return vec3<f32>(previous[i], previous[i + 1u], previous[i + 2u]);
 }
 
 // reference::sweep::square_share: the area of {(s, t) in [0, 1]^2 : a + b s + c t > 0}.
@@ -196,7 +205,7 @@ fn unoccluded_share(i: u32, axis: u32, s: f32, n: vec3<f32>, u: vec3<f32>) -> f3
     if all(n == vec3<f32>(0.0)) {
         return 0.5;
     }
-    let cone = params.shapes[i].cone;
+    let cone = table.shapes[i].cone;
     let along = dot(u, cone.xyz);
     if along >= cone.w {
         return 1.0;
@@ -204,19 +213,22 @@ fn unoccluded_share(i: u32, axis: u32, s: f32, n: vec3<f32>, u: vec3<f32>) -> f3
     if along <= -cone.w {
         return 0.0;
     }
-    let sq = params.shapes[i].square;
+    let sq = table.shapes[i].square;
     let g = vec3<f32>(n[axis] * s, n[(axis + 1u) % 3u], n[(axis + 2u) % 3u]);
     return square_share(g.x + g.y * sq.x + g.z * sq.z, g.y * (sq.y - sq.x), g.z * (sq.w - sq.z));
 }
 
-@compute @workgroup_size(8, 8, 1)
-fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
+@compute @workgroup_size(64, 1, 1)
+fn sweep_slice(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = params.grid.resolution;
-    // The slice and its border of one cell: the dither moves light out across the volume's
-    // sides and back (reference::sweep::sweep_along); the border receives nothing.
-    if id.x >= n + 2u || id.y >= n + 2u {
+    // The slice and its border of one cell, one thread per cell in rows of n + 2 (a flat
+    // dispatch: square workgroups over n + 2 cells would leave a third of their threads idle):
+    // the dither moves light out across the volume's sides and back
+    // (reference::sweep::sweep_along); the border receives nothing.
+    if gid.x >= (n + 2u) * (n + 2u) {
         return;
     }
+    let id = vec2<u32>(gid.x % (n + 2u), gid.x / (n + 2u));
     let ij = vec2<i32>(id.xy) - vec2<i32>(1);
     let inside = all(ij >= vec2<i32>(0)) && all(ij < vec2<i32>(i32(n)));
     let count = params.grid.cell_count;
@@ -269,7 +281,7 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
         var e_2p = vec3<f32>(0.0);
         var e_2m = vec3<f32>(0.0);
         for (var b = 0u; b < kk; b++) {
-            let bin = params.bins[(axis * 2u + side) * kk + b];
+            let bin = table.bins[(axis * 2u + side) * kk + b];
             let base = (side * kk + b) * slice;
             var arriving = vec3<f32>(0.0);
             if slice_step.t > 0u {
@@ -303,7 +315,11 @@ fn sweep_slice(@builtin(global_invocation_id) id: vec3<u32>) {
             // injected light faces (its surfaces lie behind it); the rest crosses it like what
             // arrived (reference::sweep::own_light_unoccluded_share).
             let share = unoccluded_share((axis * 2u + side) * kk + b, axis, 1.0 - 2.0 * f32(side), facing, facing_unit);
-            next[base + id.x + (n + 2u) * id.y] = vec4<f32>(leaving * arriving + (share + (1.0 - share) * leaving) * emitted, 0.0);
+            let nv = leaving * arriving + (share + (1.0 - share) * leaving) * emitted;
+            let ni = 3u * (base + gid.x);
+            next[ni] = nv.x;
+            next[ni + 1u] = nv.y;
+            next[ni + 2u] = nv.z;
             // What reaches a surface in this cell from this bin: what arrived, and the cell's own
             // light in the bin (its flux over the bin's solid angle, its mean radiance: `emitted`
             // times projected / solid angle, the solid angle basis.x / SH_C0), times

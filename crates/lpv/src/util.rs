@@ -66,6 +66,19 @@ pub fn params(binding: u32) -> BindGroupLayoutEntry {
     storage(binding, true)
 }
 
+/// A pass's parameters (or a table) bound a second time as a uniform buffer, for the values that
+/// every lane reads alike and that steer no branch alone: lavapipe loads a uniform value once for
+/// all lanes, a storage value once per lane (measured: the sweep's bin table was a quarter of
+/// `lpv.propagate`'s time, docs/results.md). A value that alone (with constants) decides a branch
+/// or a loop's end is read from the storage binding of [`params`], never from this one, so that
+/// lavapipe has nothing to inline (above).
+pub fn uniform(binding: u32) -> BindGroupLayoutEntry {
+    entry(
+        binding,
+        BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+    )
+}
+
 pub fn storage(binding: u32, read_only: bool) -> BindGroupLayoutEntry {
     entry(
         binding,
@@ -126,12 +139,12 @@ pub fn layout(device: &wgpu::Device, label: &str, entries: &[BindGroupLayoutEntr
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries })
 }
 
-/// A buffer for [`params`]: storage, written from the host.
+/// A buffer for [`params`] (and [`uniform`]): storage and uniform, written from the host.
 pub fn params_buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
 }
