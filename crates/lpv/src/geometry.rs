@@ -137,6 +137,7 @@ impl Geometry {
                 util::float_texture(2, false),
                 util::storage(3, false),
                 util::float_texture(7, false),
+                util::uniform(14),
             ],
         );
         let resolve_layout = util::layout(
@@ -150,6 +151,7 @@ impl Geometry {
                 util::uniform(11),
                 util::storage(12, false),
                 util::storage(13, false),
+                util::uniform(15),
             ],
         );
         let constants = [
@@ -242,6 +244,7 @@ impl Geometry {
                     &self.inject_layout,
                     &[
                         (0, params.as_entire_binding()),
+                        (14, params.as_entire_binding()),
                         (1, wgpu::BindingResource::TextureView(src.depth)),
                         (2, wgpu::BindingResource::TextureView(src.normal)),
                         (3, volume.as_entire_binding()),
@@ -263,6 +266,7 @@ impl Geometry {
             &self.resolve_layout,
             &[
                 (4, resolve_params.as_entire_binding()),
+                (15, resolve_params.as_entire_binding()),
                 (5, volume.as_entire_binding()),
                 (6, transmittance.as_entire_binding()),
                 (10, face_albedo.as_entire_binding()),

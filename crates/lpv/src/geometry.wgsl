@@ -72,13 +72,19 @@ struct GeometryResolveParams {
     surfaces_offset: u32,
 }
 
-@group(0) @binding(0) var<storage, read> inject_params: GeometryInjectParams;
+// Read only for the value that alone steers a branch (albedo_mode); every other value from
+// `inject_params`, the same buffer bound as a uniform buffer (lpv::util::uniform).
+@group(0) @binding(0) var<storage, read> inject_steer: GeometryInjectParams;
+@group(0) @binding(14) var<uniform> inject_params: GeometryInjectParams;
 @group(0) @binding(1) var depth: texture_depth_2d;
 @group(0) @binding(2) var normal: texture_2d<f32>;
 @group(0) @binding(3) var<storage, read_write> geometry: array<atomic<i32>>;
 @group(0) @binding(7) var albedo_texels: texture_2d<f32>;
 
-@group(0) @binding(4) var<storage, read> resolve_params: GeometryResolveParams;
+// Read only for the value that alone steers branches and loops (source_count); every other
+// value from `resolve_params`, the same buffer as a uniform buffer (lpv::util::uniform).
+@group(0) @binding(4) var<storage, read> resolve_steer: GeometryResolveParams;
+@group(0) @binding(15) var<uniform> resolve_params: GeometryResolveParams;
 @group(0) @binding(5) var<storage, read> blocking: array<i32>;
 // [cell][axis][5]: transmittance of the face on the cell's minus side along axis.
 @group(0) @binding(6) var<storage, read_write> transmittance: array<f32>;
@@ -184,7 +190,7 @@ fn surfel_sums(block: vec2<u32>, size: vec2<u32>) -> SurfelSums {
         b = sh6_project_squared_cosine(n);
     }
     var albedo = vec4<f32>(0.0);
-    let mode = inject_params.albedo_mode;
+    let mode = inject_steer.albedo_mode;
     if mode != 0u {
         let texel = textureLoad(albedo_texels, xy, 0).rgb;
         if mode == 1u || max(texel.x, max(texel.y, texel.z)) > 0.0 {
@@ -355,7 +361,7 @@ fn resolve_bins(id: vec3<u32>, axis: u32) {
     // further ones again per group of bins (so that no private array of maxima is needed).
     let c0 = corner_sum(0u, corners);
     var c1 = c0;
-    if resolve_params.source_count > 1u {
+    if resolve_steer.source_count > 1u {
         c1 = corner_sum(per_source, corners);
     }
     let out = (face_index(resolve_params.grid, vec3<i32>(id)) * 3u + axis) * BINS / 2u;
@@ -363,7 +369,7 @@ fn resolve_bins(id: vec3<u32>, axis: u32) {
     // area, never negative): fully transmissive in every direction, no evaluation (measured:
     // the dispatch 1.22x faster on cornell_sun, lavapipe).
     var occupied = c0.a.x > 0.0 || c1.a.x > 0.0;
-    for (var s = 2u; s < resolve_params.source_count; s++) {
+    for (var s = 2u; s < resolve_steer.source_count; s++) {
         occupied = occupied || corner_sum(s * per_source, corners).a.x > 0.0;
     }
     if !occupied {
@@ -378,7 +384,7 @@ fn resolve_bins(id: vec3<u32>, axis: u32) {
     for (var b = 0u; b < BINS; b += 4u) {
         let g = (axis * 9u + b / 4u) * 7u;
         var blocked = max(share0 * projected_area4(c0, g), share1 * projected_area4(c1, g));
-        for (var s = 2u; s < resolve_params.source_count; s++) {
+        for (var s = 2u; s < resolve_steer.source_count; s++) {
             let c = corner_sum(s * per_source, corners);
             blocked = max(blocked, axis_share(c, axis) * projected_area4(c, g));
         }
@@ -413,7 +419,7 @@ fn resolve_face(id: vec3<u32>, axis: u32) {
     let scale = vec4<f32>(0.25 / dot(w1, a), 0.25 / dot(w2, a), 0.25 / dot(w3, a), 0.25 / dot(w4, a));
     var straight = 0.0;
     var slanted = vec4<f32>(0.0);
-    for (var s = 0u; s < resolve_params.source_count; s++) {
+    for (var s = 0u; s < resolve_steer.source_count; s++) {
         let c = corner_sum(s * per_source, corners);
         let share = axis_share(c, axis);
         straight = max(straight, 0.25 * share * projected_area(c, basis0));
@@ -443,7 +449,7 @@ fn resolve_surfaces(id: vec3<u32>) {
     let u = resolve_params.cell_areas_per_unit;
     var best = vec3<f32>(0.0);
     var plane = vec3<f32>(0.0);
-    for (var s = 0u; s < resolve_params.source_count; s++) {
+    for (var s = 0u; s < resolve_steer.source_count; s++) {
         let o = resolve_params.surfaces_offset + (s * n * n * n + cell) * 6u;
         let w = vec3<f32>(vec3<i32>(blocking[o], blocking[o + 1u], blocking[o + 2u])) * u;
         let m = vec3<f32>(vec3<i32>(blocking[o + 3u], blocking[o + 4u], blocking[o + 5u])) * u;
