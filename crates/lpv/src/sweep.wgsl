@@ -76,8 +76,8 @@ fn emitted_into(l: vec4<f32>, band1: f32, basis: vec4<f32>) -> f32 {
 @group(0) @binding(0) var<storage, read> params: SweepParams;
 // The same buffer as a uniform buffer, read only for its bin table (`bins`, `shapes`) at indices
 // that depend on the slice's axis: lavapipe loads a uniform value once for all lanes where a
-// storage load costs a load per lane (the table's reads were a quarter of lpv.propagate's time
-// there, docs/results.md). Nothing at a constant offset of it steers a branch, which lavapipe
+// storage load costs a load per lane (reading the table from storage cost 115 to 150 of
+// lpv.propagate's 660 ms there, docs/results.md). Nothing at a constant offset of it steers a branch, which lavapipe
 // would otherwise compile into a variant of the shader at every dispatch (lpv::util::params).
 @group(0) @binding(16) var<uniform> table: SweepParams;
 @group(0) @binding(1) var<storage, read> slice_step: SweepStep;
@@ -85,7 +85,8 @@ fn emitted_into(l: vec4<f32>, band1: f32, basis: vec4<f32>) -> f32 {
 @group(0) @binding(2) var<storage, read> injected: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read_write> accum: array<vec4<f32>>;
 // The ping-pong state, three f32 per bin and cell (rgb; a load of a vec4 costs a fourth scalar
-// on a SIMD-on-CPU driver such as lavapipe, whose state reads are most of lpv.propagate's time).
+// on a SIMD-on-CPU driver such as lavapipe, where three of the carry's four bilinear reads took
+// 250 of lpv.propagate's 850 ms, docs/results.md).
 @group(0) @binding(4) var<storage, read> previous: array<f32>;
 @group(0) @binding(5) var<storage, read_write> next: array<f32>;
 // [face cell][axis][K^2] (reference::sweep::BinTransmittance), unorm16, two per u32.

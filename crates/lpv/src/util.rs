@@ -68,8 +68,8 @@ pub fn params(binding: u32) -> BindGroupLayoutEntry {
 
 /// A pass's parameters (or a table) bound a second time as a uniform buffer, for the values that
 /// every lane reads alike and that steer no branch alone: lavapipe loads a uniform value once for
-/// all lanes, a storage value once per lane (measured: the sweep's bin table was a quarter of
-/// `lpv.propagate`'s time, docs/results.md). A value that alone (with constants) decides a branch
+/// all lanes, a storage value once per lane (measured: the sweep's bin table read from storage
+/// cost 115 to 150 of `lpv.propagate`'s 660 ms, docs/results.md). A value that alone (with constants) decides a branch
 /// or a loop's end is read from the storage binding of [`params`], never from this one, so that
 /// lavapipe has nothing to inline (above).
 pub fn uniform(binding: u32) -> BindGroupLayoutEntry {
